@@ -1,0 +1,64 @@
+"""The worst-case constraint functions of Proposition 2.1 and their robust
+tightenings (3.2), (3.5), evaluated directly with numpy on FIR taps.
+
+These are independent of the cvxpy formulation in :mod:`cslqr_lib.program`:
+the synthesis checks every returned solution with them, and tests compare
+them with brute force over disturbance vertices.
+"""
+import numpy as np
+
+
+def cumulative_row_l1(F, taps):
+    """``c[k-1, j] = ||F_j Phi[k:1]||_1`` for k = 1..L.
+
+    F : (m, n_out); taps : (L, n_out, n_in). Returns (L, m).
+    """
+    FP = np.einsum("jr,trc->tjc", F, taps)              # (L, m, n_in)
+    return np.cumsum(np.abs(FP).sum(axis=2), axis=0)
+
+
+def worst_case_values(F, taps, x0, sigma_w, c_tau=0.0, start_k=1):
+    """Upper bounds on ``max_w F_j x_k`` for ``k = start_k .. L`` (the last row covers all k >= L).
+
+    Implements ``G(Phi; k)_j = F_j Phi(k+1) x0 + sigma_w ||F_j Phi[k:1]||_1``
+    (Proposition 2.1) plus the tightening ``c_tau ||F_j Phi[k+1:1]||_1`` of
+    (3.2) with ``c_tau = tau/(1-tau) max(sigma_w, ||x0||_inf)``; for ``k >= L``
+    this is (3.5). Returns (L - start_k + 1, m): row ``i`` is ``k = start_k + i``.
+    """
+    taps = np.asarray(taps, dtype=float)
+    L = taps.shape[0]
+    c = cumulative_row_l1(F, taps)                        # c[k-1]
+    a = np.einsum("jr,trc,c->tj", F, taps, x0)           # a[t-1] = F Phi(t) x0
+    rows = []
+    for k in range(start_k, L + 1):
+        x0_term = a[k] if k < L else np.zeros(F.shape[0])   # Phi(k+1) = 0 for k >= L
+        noise = c[k - 1] if k >= 1 else np.zeros(F.shape[0])
+        tight = c[min(k, L - 1)]                               # ||F Phi[k+1:1]||_1
+        rows.append(x0_term + sigma_w * noise + c_tau * tight)
+    return np.array(rows)
+
+
+def max_violation(F, b, taps, x0, sigma_w, c_tau=0.0, start_k=1):
+    """``max_{k, j} (G_j(k) - b_j) / max(1, |b_j|)``; <= 0 means every constraint holds."""
+    vals = worst_case_values(F, taps, x0, sigma_w, c_tau, start_k)
+    return float(np.max((vals - b) / np.maximum(1.0, np.abs(b))))
+
+
+def tightening(tau, sigma_w, x0):
+    """``tau / (1 - tau) * max(sigma_w, ||x0||_inf)``, the factor in G^tau of (3.2)."""
+    return tau / (1.0 - tau) * max(sigma_w, float(np.max(np.abs(x0))) if len(x0) else 0.0)
+
+
+def l1_robustness(phi_x, phi_u, V, eps_A_inf, eps_B_inf, paper_l1=False):
+    """Left side of the L1 constraint of (3.6).
+
+    Sound (default, NOTES erratum 1): ``eA ||Phi_x||_L1 + eB ||Phi_u||_L1 + ||V||_inf``,
+    a valid bound on ``||Delta_hat||_L1``. Printed (``paper_l1=True``, eq. 3.3):
+    ``||[eA Phi_x; eB Phi_u]||_L1 + ||V||_inf``, which can be smaller by up to 2x.
+    """
+    rx = np.abs(phi_x).sum(axis=(0, 2)).max()
+    ru = np.abs(phi_u).sum(axis=(0, 2)).max()
+    v = np.abs(V).sum(axis=1).max() if V is not None else 0.0
+    if paper_l1:
+        return float(max(eps_A_inf * rx, eps_B_inf * ru) + v)
+    return float(eps_A_inf * rx + eps_B_inf * ru + v)

@@ -1,0 +1,64 @@
+"""The controller ``K = Phi_u Phi_x^{-1}`` of FIR responses and its state-space
+realisation (Section 3.3, via Theorem 2 of Anderson et al., "System level
+synthesis", Annual Reviews in Control 2019)."""
+import numpy as np
+
+
+class SLSController:
+    """The dynamic state feedback ``u = Phi_u Phi_x^{-1} x`` for FIR taps.
+
+    Implementation (Anderson et al., Thm 2): with ``z Phi_x = I + sum_{t>=2}
+    Phi_x(t) z^{-(t-1)}``, the internal signal ``delta = (z Phi_x)^{-1} x``
+    obeys ``delta_k = x_k - sum_{t=2}^L Phi_x(t) delta_{k+1-t}`` and
+    ``u_k = sum_{t=1}^L Phi_u(t) delta_{k+1-t}``. The state ``xi_k`` holds
+    ``delta_{k-1}, ..., delta_{k-L+1}`` (``(L-1) n`` entries).
+
+    Parameters
+    ----------
+    phi_x : (L, n, n), ``phi_x[0] = I``
+    phi_u : (L, d, n)
+    """
+
+    def __init__(self, phi_x, phi_u):
+        self.phi_x = np.asarray(phi_x, dtype=float)
+        self.phi_u = np.asarray(phi_u, dtype=float)
+        self.L, self.n = self.phi_x.shape[0], self.phi_x.shape[1]
+        self.d = self.phi_u.shape[1]
+        if not np.allclose(self.phi_x[0], np.eye(self.n)):
+            raise ValueError("phi_x[0] must be the identity (Phi_x(1) = I in eq. 3.4)")
+        self.reset()
+
+    def reset(self):
+        """Forget the past (``delta_k = 0`` for ``k < 0``)."""
+        self._past = np.zeros((max(self.L - 1, 0), self.n))   # delta_{k-1}, delta_{k-2}, ...
+
+    def step(self, x):
+        """One step: the input ``u_k`` for the measured state ``x_k``."""
+        Lm = self.L - 1
+        delta = np.asarray(x, dtype=float) - np.einsum("tij,tj->i", self.phi_x[1:], self._past)
+        u = self.phi_u[0] @ delta + np.einsum("tij,tj->i", self.phi_u[1:], self._past)
+        if Lm > 0:
+            self._past = np.vstack([delta[None], self._past[:-1]])
+        return u
+
+    def matrices(self):
+        """``(A_K, B_K, C_K, D_K)`` with ``xi+ = A_K xi + B_K x``, ``u = C_K xi + D_K x``."""
+        L, n, d = self.L, self.n, self.d
+        N = (L - 1) * n
+        Cx = np.hstack(list(self.phi_x[1:])) if L > 1 else np.zeros((n, 0))
+        Cu = np.hstack(list(self.phi_u[1:])) if L > 1 else np.zeros((d, 0))
+        E1 = np.zeros((N, n))
+        Z = np.zeros((N, N))
+        if L > 1:
+            E1[:n] = np.eye(n)
+            Z[n:, :-n] = np.eye(N - n)          # shift delta_{k-i} down one block
+        A_K = Z - E1 @ Cx
+        B_K = E1
+        D_K = self.phi_u[0]
+        C_K = Cu - D_K @ Cx
+        return A_K, B_K, C_K, D_K
+
+    def to_statespace(self):
+        """A ``control.StateSpace`` (dt=True) with input x and output u."""
+        import control
+        return control.ss(*self.matrices(), dt=True)

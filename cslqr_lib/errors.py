@@ -1,0 +1,27 @@
+"""Typed exceptions of cslqr_lib.
+
+Bad input raises ``ValueError``/``TypeError`` (or :class:`InfeasibleError`, a
+``ValueError``) naming the argument, the bad value and the remedy. A solver
+that fails on a problem that may well be feasible raises
+:class:`SolverFailedError`; the library never returns numbers from a failed
+solve.
+"""
+
+
+class InfeasibleError(ValueError):
+    """A synthesis problem has no solution.
+
+    Attributes
+    ----------
+    family : str
+        Which constraint family could not be met, e.g. ``"L1 robustness
+        (tau)"``, ``"state polytope G_x^tau"``, ``"H-infinity (gamma)"``.
+    """
+
+    def __init__(self, message, family="unknown"):
+        super().__init__(message)
+        self.family = family
+
+
+class SolverFailedError(RuntimeError):
+    """Every solver tried (after retries) failed to return a certified answer."""

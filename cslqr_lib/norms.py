@@ -1,0 +1,103 @@
+"""System norms of FIR maps ``G(z) = sum_{k=1}^L G_k z^-k``.
+
+Taps are arrays of shape (L, p, m) with ``taps[0] = G_1`` (the paper's
+``Phi(1)``). The H2 and L1 norms are exact; :func:`hinf_norm` returns a
+*certified upper bound* on the H-infinity norm (Section 1.2 defines all three).
+"""
+import numpy as np
+
+from ._validate import as_taps
+
+
+def h2_norm(taps):
+    """``||G||_H2 = sqrt(sum_k ||G_k||_F^2)`` (Section 1.2). Exact."""
+    taps = as_taps(taps)
+    return float(np.sqrt(np.sum(taps ** 2)))
+
+
+def l1_norm(taps):
+    """``||G||_L1``: the l_inf -> l_inf gain, i.e. the largest row sum of
+    ``|[G_L ... G_1]|`` (eq. 3.3 for FIR maps). Exact."""
+    taps = as_taps(taps)
+    return float(np.max(np.abs(taps).sum(axis=(0, 2))))
+
+
+def freq_response(taps, omegas):
+    """``G(e^{j w})`` for each ``w`` in ``omegas``; returns (len(omegas), p, m) complex."""
+    taps = as_taps(taps)
+    k = np.arange(1, taps.shape[0] + 1)
+    E = np.exp(-1j * np.outer(np.asarray(omegas, dtype=float), k))
+    return np.einsum("wk,kpm->wpm", E, taps)
+
+
+def _sigma_max(G):
+    return np.linalg.norm(G, ord=2, axis=(1, 2))
+
+
+def sigma_on_grid(taps, n_grid):
+    """``sigma_max(G(e^{jw}))`` on ``n_grid`` equispaced points of ``[0, pi]`` (FFT).
+
+    Returns ``(omegas, sigma)``; real taps make ``[0, pi]`` enough.
+    """
+    taps = as_taps(taps)
+    M = 2 * (n_grid - 1)
+    padded = np.zeros((M,) + taps.shape[1:])
+    padded[1:taps.shape[0] + 1] = taps
+    Gf = np.fft.fft(padded, axis=0)[:n_grid]   # sum_k G_k exp(-2 pi i m k / M)
+    return np.pi * np.arange(n_grid) / (n_grid - 1), _sigma_max(Gf)
+
+
+def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
+    """Certified bracket ``lower <= ||G||_Hinf <= upper`` with ``upper <= lower (1 + rtol)``.
+
+    Branch and bound on ``[0, pi]``: ``w -> sigma_max(G(e^{jw}))`` is Lipschitz
+    with constant ``sum_k k ||G_k||_2``, so a cell of radius ``r`` around a
+    sample ``sigma`` cannot exceed ``sigma + Lip r``. Cells that could still beat
+    the best sample by more than ``rtol`` are split in eight until none is left.
+
+    Returns
+    -------
+    lower, upper : float
+    omega : float
+        A frequency where ``lower`` is attained.
+    """
+    taps = as_taps(taps)
+    L = taps.shape[0]
+    lip = float(sum((k + 1) * np.linalg.norm(taps[k], 2) for k in range(L)))
+    if lip == 0.0:
+        return 0.0, 0.0, 0.0
+    n_grid = n_grid or max(257, 16 * L + 1)
+    omegas, sig = sigma_on_grid(taps, n_grid)
+    radius = np.pi / (n_grid - 1) / 2
+    best = int(np.argmax(sig))
+    lower, w_best = float(sig[best]), float(omegas[best])
+    centers, values = omegas, sig
+    for _ in range(max_iter):
+        open_ = values + lip * radius > lower * (1 + rtol) + 1e-15
+        if not open_.any():
+            return lower, lower * (1 + rtol) if lower > 0 else lip * radius, w_best
+        c = centers[open_]
+        offs = (2 * np.arange(8) - 7) / 8 * radius
+        centers = np.clip((c[:, None] + offs[None, :]).ravel(), 0.0, np.pi)
+        radius /= 8
+        values = _sigma_max(freq_response(taps, centers))
+        i = int(np.argmax(values))
+        if values[i] > lower:
+            lower, w_best = float(values[i]), float(centers[i])
+    # Did not close the gap: return the honest (looser) bound.
+    upper = float(max(lower, np.max(values + lip * radius)))
+    return lower, upper, w_best
+
+
+def hinf_norm(taps, rtol=1e-4):
+    """Certified upper bound on ``||G||_Hinf``, within ``rtol`` of the true norm.
+
+    ``||G||_Hinf = sup_w sigma_max(G(e^{jw}))`` (Section 1.2). A frequency grid
+    alone gives only a lower bound; see :func:`hinf_bounds` for the certificate.
+    """
+    return hinf_bounds(taps, rtol=rtol)[1]
+
+
+def stack_taps(phi_x, phi_u, scale_x=1.0, scale_u=1.0):
+    """Taps of ``[scale_x Phi_x; scale_u Phi_u]``: (L, n, n), (L, d, n) -> (L, n + d, n)."""
+    return np.concatenate([scale_x * np.asarray(phi_x), scale_u * np.asarray(phi_u)], axis=1)

@@ -1,0 +1,74 @@
+"""Polytopes ``{x : F x <= b}`` for the state and input constraint sets of (2.1)."""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import as_matrix, as_nonneg, as_vector
+
+
+@dataclass(frozen=True)
+class Polytope:
+    """The set ``{x : F x <= b}``.
+
+    Parameters
+    ----------
+    F : array (m, n)
+    b : array (m,)
+    """
+
+    F: np.ndarray
+    b: np.ndarray
+
+    def __post_init__(self):
+        F = as_matrix(self.F, "F")
+        b = as_vector(self.b, "b")
+        if b.size != F.shape[0]:
+            raise ValueError(f"b must have one entry per row of F ({F.shape[0]}), got {b.size}")
+        if np.any(np.all(F == 0, axis=1)):
+            raise ValueError("F has an all-zero row; drop it (it constrains nothing or everything)")
+        object.__setattr__(self, "F", F)
+        object.__setattr__(self, "b", b)
+
+    @classmethod
+    def box(cls, dim, radius):
+        """The box ``{x : ||x||_inf <= radius}`` in ``R^dim``."""
+        if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 1:
+            raise ValueError(f"dim must be a positive integer, got {dim!r}")
+        radius = as_nonneg(radius, "radius")
+        if radius == 0:
+            raise ValueError("radius must be > 0; a box of radius 0 is a single point")
+        F = np.vstack([np.eye(dim), -np.eye(dim)])
+        return cls(F, np.full(2 * dim, radius))
+
+    @property
+    def dim(self):
+        return self.F.shape[1]
+
+    @property
+    def n_rows(self):
+        return self.F.shape[0]
+
+    def contains(self, x, tol=1e-9):
+        """True when ``F x <= b + tol`` (``x`` of shape (dim,) or (T, dim))."""
+        x = np.asarray(x, dtype=float)
+        return bool(np.all(x @ self.F.T <= self.b + tol))
+
+    def linf_radius(self):
+        """``r = max_{x in P} ||x||_inf`` (Appendix B), by one LP per coordinate sign.
+
+        Returns ``inf`` for an unbounded polytope.
+        """
+        from scipy.optimize import linprog
+        r = 0.0
+        for i in range(self.dim):
+            for sgn in (1.0, -1.0):
+                c = np.zeros(self.dim)
+                c[i] = -sgn
+                sol = linprog(c, A_ub=self.F, b_ub=self.b, bounds=[(None, None)] * self.dim,
+                              method="highs")
+                if sol.status == 3:
+                    return np.inf
+                if sol.status != 0:
+                    raise ValueError(f"could not compute the radius of the polytope: {sol.message}")
+                r = max(r, -sol.fun)
+        return r

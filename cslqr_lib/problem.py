@@ -1,0 +1,81 @@
+"""The constrained LQR problem (2.1): plant, cost, constraint polytopes,
+initial condition and disturbance bound."""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import as_matrix, as_nonneg, as_vector
+from .polytope import Polytope
+from .systems import LinearSystem
+
+
+@dataclass(frozen=True)
+class ConstrainedLQR:
+    """Problem (2.1): minimise the LQR cost ``J`` subject to ``F_x x_k <= b_x`` and
+    ``F_u u_k <= b_u`` for all k and all disturbances ``||w_k||_inf <= sigma_w``.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The model the controller is designed on (an estimate, or the truth).
+    Q : array (n, n), symmetric positive semidefinite
+    R : array (d, d), symmetric positive definite
+    X : Polytope in R^n       State constraint set.
+    U : Polytope in R^d       Input constraint set.
+    x0 : array (n,)           Initial condition; must lie in ``X``.
+    sigma_w : float >= 0      Bound on ``||w_k||_inf``.
+    """
+
+    system: LinearSystem
+    Q: np.ndarray
+    R: np.ndarray
+    X: Polytope
+    U: Polytope
+    x0: np.ndarray
+    sigma_w: float
+
+    def __post_init__(self):
+        if not isinstance(self.system, LinearSystem):
+            raise TypeError(f"system must be a LinearSystem, got {type(self.system).__name__}")
+        n, d = self.system.n, self.system.d
+        Q = as_matrix(self.Q, "Q", (n, n))
+        R = as_matrix(self.R, "R", (d, d))
+        for name, M, strict in (("Q", Q, False), ("R", R, True)):
+            if not np.allclose(M, M.T, atol=1e-10 * max(1.0, np.abs(M).max())):
+                raise ValueError(f"{name} must be symmetric; pass ({name} + {name}.T) / 2")
+            lam = np.linalg.eigvalsh((M + M.T) / 2).min()
+            if strict and lam <= 0:
+                raise ValueError(f"R must be positive definite, its smallest eigenvalue is {lam:.3g}")
+            if not strict and lam < -1e-10:
+                raise ValueError(f"Q must be positive semidefinite, its smallest eigenvalue is {lam:.3g}")
+        for name, P, dim in (("X", self.X, n), ("U", self.U, d)):
+            if not isinstance(P, Polytope):
+                raise TypeError(f"{name} must be a Polytope, got {type(P).__name__}")
+            if P.dim != dim:
+                raise ValueError(f"{name} lives in R^{P.dim} but the system needs R^{dim}")
+        x0 = as_vector(self.x0, "x0", n)
+        if not self.X.contains(x0):
+            raise ValueError(f"x0 = {x0} lies outside the state constraint set X; "
+                             "the problem is ill-posed (the state at k = 0 is x0 itself)")
+        sigma_w = as_nonneg(self.sigma_w, "sigma_w")
+        if not self.system.is_stabilizable():
+            raise ValueError("(A, B) is not stabilizable (PBH test): no controller can "
+                             "keep the state bounded; check A and B")
+        for name, value in (("Q", (Q + Q.T) / 2), ("R", (R + R.T) / 2), ("x0", x0),
+                            ("sigma_w", sigma_w)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def n(self):
+        return self.system.n
+
+    @property
+    def d(self):
+        return self.system.d
+
+    def replace(self, **changes):
+        """A copy with some fields changed (e.g. ``system=true_system``)."""
+        fields = dict(system=self.system, Q=self.Q, R=self.R, X=self.X, U=self.U,
+                      x0=self.x0, sigma_w=self.sigma_w)
+        fields.update(changes)
+        return ConstrainedLQR(**fields)

@@ -1,0 +1,219 @@
+"""Solving a compiled program: solver fallback, H-infinity cutting planes and
+certification of every returned point.
+
+A point is returned only when (i) a solver reports it optimal, (ii) after the
+dynamics are re-imposed exactly by forward recursion, the numpy evaluation of
+every constraint family holds (:mod:`cslqr_lib.constraints`), and (iii) the
+H-infinity term is bounded by a *certified* upper bound (:func:`hinf_bounds`).
+"""
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+
+from . import constraints as cons
+from .errors import SolverFailedError
+from .norms import hinf_bounds, sigma_on_grid, stack_taps
+from .program import N_HINF_CUTS, N_TAIL_CUTS
+
+SOLVER_CHAIN = (
+    ("CLARABEL", {}),
+    ("CLARABEL", dict(tol_gap_abs=1e-7, tol_gap_rel=1e-7, tol_feas=1e-7, max_iter=400)),
+    ("SCS", dict(eps_abs=1e-8, eps_rel=1e-8, max_iters=200000)),
+)
+FEAS_TOL = 1e-6
+
+
+class _Infeasible(Exception):
+    """The relaxation (hence the problem) is infeasible at these numbers."""
+
+
+@dataclass
+class Point:
+    """A certified solution at fixed numbers (internal)."""
+
+    phi_x: np.ndarray     # (L, n, n)
+    phi_u: np.ndarray     # (L, d, n)
+    V: np.ndarray         # (n, n)
+    cost: float           # J on the design model
+    gamma: float          # certified sqrt2 ||[eA2 Phi_x; eB2 Phi_u]||_Hinf + ||V||_2
+    hinf: float           # certified ||[eA2 Phi_x; eB2 Phi_u]||_Hinf upper bound
+    lower: float          # lower bound on the optimal value at these numbers
+    n_solves: int
+
+
+def solve_once(prog, solver=None):
+    """One solve with fallback through :data:`SOLVER_CHAIN`; returns the status.
+
+    Raises ``_Infeasible`` if a solver proves infeasibility and
+    :class:`SolverFailedError` if every solver fails.
+    """
+    chain = SOLVER_CHAIN if solver is None else ((solver, {}),)
+    errors = []
+    for name, opts in chain:
+        try:
+            prog.problem.solve(solver=name, **opts)
+        except cp.error.SolverError as exc:
+            errors.append(f"{name}: {exc}")
+            continue
+        status = prog.problem.status
+        if status == cp.OPTIMAL:
+            return status
+        if status == cp.INFEASIBLE:
+            raise _Infeasible(status)
+        errors.append(f"{name}: status {status}")
+        if status == cp.INFEASIBLE_INACCURATE and name == chain[-1][0]:
+            raise _Infeasible(status)
+    raise SolverFailedError("every solver failed on the synthesis program: " + "; ".join(errors))
+
+
+def responses_from(prog, A, B):
+    """Read ``(phi_x, phi_u, V)`` from the solution, dividing by ``s`` and
+    re-imposing ``Phi_x(t+1) = A Phi_x(t) + B Phi_u(t)`` exactly (eq. 3.4)."""
+    st = prog.structure
+    n, d, L = st.n, st.d, st.L
+    s = float(prog.var["s"].value)
+    Yu = prog.var["Y_u"].value / s
+    phi_u = Yu.reshape(d, L, n).transpose(1, 0, 2)
+    phi_x = np.empty((L, n, n))
+    phi_x[0] = np.eye(n)
+    for t in range(L - 1):
+        phi_x[t + 1] = A @ phi_x[t] + B @ phi_u[t]
+    V = A @ phi_x[-1] + B @ phi_u[-1]
+    return phi_x, phi_u, V, s
+
+
+def _cut_from(taps_x, taps_u, omega):
+    """Raw coefficients of ``Re(u^H G(e^{jw}) v) <= h`` for the top singular pair at ``omega``."""
+    L = taps_x.shape[0]
+    G = np.einsum("k,kpm->pm", np.exp(-1j * omega * np.arange(1, L + 1)),
+                  np.concatenate([taps_x, taps_u], axis=1))
+    U, _, Vh = np.linalg.svd(G)
+    u, v = U[:, 0], Vh[0].conj()
+    E = np.exp(-1j * omega * np.arange(1, L + 1))
+    C = np.real(E[:, None, None] * np.conj(u)[None, :, None] * v[None, None, :])  # (L, p, m)
+    n = taps_x.shape[1]
+    return _vec_blockrow(C[:, :n]), _vec_blockrow(C[:, n:])
+
+
+def _vec_blockrow(C):
+    """(L, r, n) taps -> cp.vec(order='F') of the block row [C(1) ... C(L)] (r, L n)."""
+    L, r, n = C.shape
+    return C.transpose(1, 0, 2).reshape(r, L * n).ravel(order="F")
+
+
+def _add_hinf_cut(prog, cx, cu, round_):
+    i = prog.n_cuts if prog.n_cuts < N_HINF_CUTS else int(np.argmin(prog.cut_age))
+    prog.n_cuts = min(prog.n_cuts + 1, N_HINF_CUTS)
+    prog.cuts_x[i], prog.cuts_u[i], prog.cut_age[i] = cx, cu, round_
+
+
+def _add_tail_cut(prog, V):
+    U, _, Vh = np.linalg.svd(V)
+    i = prog.n_tail_cuts % N_TAIL_CUTS
+    prog.tail_cuts[i] = np.outer(U[:, 0], Vh[0]).ravel(order="F")
+    prog.n_tail_cuts += 1
+
+
+def set_cut_values(prog, eA2, eB2):
+    """Copy the raw cuts into the Parameters, scaled by the current eps."""
+    if not prog.structure.robust:
+        return
+    prog.par["Kx"].value = eA2 * prog.cuts_x
+    prog.par["Ku"].value = eB2 * prog.cuts_u
+    if prog.structure.tail:
+        prog.par["Kw"].value = prog.tail_cuts.copy()
+
+
+def _worst_frequencies(taps, k=3):
+    """Up to ``k`` local maxima of sigma_max on a grid, largest first."""
+    om, sig = sigma_on_grid(taps, max(129, 8 * taps.shape[0] + 1))
+    ext = np.concatenate([[-np.inf], sig, [-np.inf]])
+    peaks = np.where((ext[1:-1] >= ext[:-2]) & (ext[1:-1] >= ext[2:]))[0]
+    peaks = peaks[np.argsort(-sig[peaks])][:k]
+    return om[peaks]
+
+
+def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-4,
+                    solver=None, accept_best=False):
+    """Solve with H-infinity cuts until the solution is certified.
+
+    Parameters
+    ----------
+    level : None or float
+        ``None``: gamma is free and the returned ``gamma`` is the certified
+        value (the objective ``J/(1-gamma)`` is within ``rtol`` of the relaxed
+        lower bound). A float ``g``: the constraint
+        ``sqrt2 ||[eA2 Phi_x; eB2 Phi_u]||_Hinf + ||V||_2 <= g`` must hold for
+        the certified norm; ``prog.par['p1']`` is shrunk below ``g`` when the
+        cut relaxation sits just outside the true ball.
+    checks : callable(phi_x, phi_u, V) -> float
+        Largest normalised violation of the polytope and L1 families.
+    accept_best : bool
+        Free gamma only: after ``max_rounds`` return the best certified point
+        (feasible, value not yet within ``rtol`` of the lower bound) instead of raising.
+    """
+    st = prog.structure
+    has_p1 = "p1" in prog.par
+    p1_nominal = prog.par["p1"].value if has_p1 else None
+    n_solves = 0
+    best = None      # free gamma: every point with certified gamma < 1 is feasible
+    try:
+        for round_ in range(max_rounds):
+            set_cut_values(prog, eA2, eB2)
+            solve_once(prog, solver)
+            n_solves += 1
+            phi_x, phi_u, V, s = responses_from(prog, A, B)
+            if checks(phi_x, phi_u, V) > FEAS_TOL:
+                # Should not happen with an accurate solver; try the stricter settings.
+                raise SolverFailedError(
+                    f"solver returned a point violating the polytope/L1 constraints by "
+                    f"{checks(phi_x, phi_u, V):.2e}")
+            G = stack_taps(phi_x, phi_u, eA2, eB2)
+            _, hinf, _ = hinf_bounds(G, rtol=rtol / 10)
+            vnorm = np.linalg.norm(V, 2) if st.tail else 0.0
+            gamma = np.sqrt(2) * hinf + vnorm
+            cost = float(np.sqrt(np.sum((prog.par["Qh"].value @ phi_x) ** 2)
+                                 + np.sum((prog.par["Rh"].value @ phi_u) ** 2)))
+            relaxed = float(prog.problem.value)        # = J(Y) = J(Phi)/(1-gamma_relaxed)
+            if level is None:
+                done = gamma < 1 and cost / (1 - gamma) <= relaxed * (1 + rtol)
+                if gamma < 1 and (best is None or cost / (1 - gamma) < best[0]):
+                    best = (cost / (1 - gamma), Point(phi_x, phi_u, V, cost, float(gamma),
+                                                      float(hinf), relaxed, 0))
+            else:
+                done = gamma <= level * (1 + 1e-9) + 1e-12
+            if done:
+                if has_p1:
+                    prog.par["p1"].value = p1_nominal
+                return Point(phi_x, phi_u, V, cost, float(gamma), float(hinf),
+                             relaxed, n_solves)
+            # Activity bookkeeping, then new cuts at the worst frequencies.
+            vecx = prog.var["Y_x"].value.ravel(order="F")
+            vecu = prog.var["Y_u"].value.ravel(order="F")
+            hval = float(prog.var["h"].value)
+            slack = hval - (eA2 * prog.cuts_x @ vecx + eB2 * prog.cuts_u @ vecu)
+            prog.cut_age[(slack <= 1e-7 * max(1.0, hval)) & (prog.cut_age >= 0)] = round_
+            if np.sqrt(2) * hinf > (1 + rtol / 10) * np.sqrt(2) * hval / s:
+                for w in _worst_frequencies(G):
+                    _add_hinf_cut(prog, *_cut_from(phi_x, phi_u, w), round_ + 1)
+            if st.tail and vnorm > (1 + rtol / 10) * float(prog.var["nu"].value) / s:
+                _add_tail_cut(prog, V)
+            if level is not None and has_p1:
+                ratio = gamma / level if level > 0 else np.inf
+                if ratio < 1 + 1e-2:      # the relaxation is close: shrink the level a bit
+                    prog.par["p1"].value = prog.par["p1"].value / ratio ** 1.2
+    except BaseException:
+        if has_p1:
+            prog.par["p1"].value = p1_nominal
+        raise
+    if has_p1:
+        prog.par["p1"].value = p1_nominal
+    if level is None and best is not None and accept_best:
+        best[1].n_solves = n_solves
+        return best[1]
+    raise SolverFailedError(f"H-infinity cutting planes did not certify the constraint "
+                            f"in {max_rounds} rounds (last certified gamma {gamma:.6g})")
+
+
+__all__ = ["Point", "solve_with_cuts", "solve_once", "responses_from", "_Infeasible"]

@@ -1,0 +1,114 @@
+"""Linear systems x+ = A x + B u + w (eq. 1.1), model-error budgets and
+random estimates / true systems inside an error budget."""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import as_matrix, as_nonneg
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """Discrete-time system ``x_{k+1} = A x_k + B u_k + w_k`` (eq. 1.1).
+
+    Parameters
+    ----------
+    A : array (n, n)
+    B : array (n, d)
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+
+    def __post_init__(self):
+        A = as_matrix(self.A, "A")
+        if A.shape[0] != A.shape[1]:
+            raise ValueError(f"A must be square, got shape {A.shape}")
+        B = as_matrix(self.B, "B", (A.shape[0], None))
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "B", B)
+
+    @property
+    def n(self):
+        """State dimension."""
+        return self.A.shape[0]
+
+    @property
+    def d(self):
+        """Input dimension."""
+        return self.B.shape[1]
+
+    def is_stabilizable(self, tol=1e-9):
+        """PBH test: rank [A - lambda I, B] = n for every eigenvalue |lambda| >= 1."""
+        for lam in np.linalg.eigvals(self.A):
+            if abs(lam) >= 1 - tol:
+                M = np.hstack([self.A - lam * np.eye(self.n), self.B])
+                if np.linalg.matrix_rank(M, tol=1e-8 * max(1.0, np.abs(M).max())) < self.n:
+                    return False
+        return True
+
+
+def double_integrator(dt=0.1):
+    """The plant of Section 6: ``A = [[1, dt], [0, 1]]``, ``B = [0; 1]``."""
+    return LinearSystem(np.array([[1.0, dt], [0.0, 1.0]]), np.array([[0.0], [1.0]]))
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Error budget ``||A* - A_hat||_p <= eps_A_p``, ``||B* - B_hat||_p <= eps_B_p``
+    for ``p = 2`` (spectral) and ``p = inf`` (max row sum), Section 1."""
+
+    eps_A_2: float
+    eps_B_2: float
+    eps_A_inf: float
+    eps_B_inf: float
+
+    def __post_init__(self):
+        for name in ("eps_A_2", "eps_B_2", "eps_A_inf", "eps_B_inf"):
+            object.__setattr__(self, name, as_nonneg(getattr(self, name), name))
+
+    @classmethod
+    def uniform(cls, eps):
+        """All four budgets equal to ``eps`` (the paper's experiments)."""
+        eps = as_nonneg(eps, "eps")
+        return cls(eps, eps, eps, eps)
+
+    @property
+    def is_zero(self):
+        return max(self.eps_A_2, self.eps_B_2, self.eps_A_inf, self.eps_B_inf) == 0.0
+
+
+def _scaled_error(shape, eps_2, eps_inf, rng):
+    """A random matrix with ``||D||_2 <= eps_2`` and ``||D||_inf <= eps_inf``,
+    one of the two holding with equality (on the boundary of the budget)."""
+    G = rng.uniform(-1.0, 1.0, size=shape)
+    n2, ninf = np.linalg.norm(G, 2), np.linalg.norm(G, np.inf)
+    if n2 == 0:
+        return np.zeros(shape)
+    return G * min(eps_2 / n2, eps_inf / ninf)
+
+
+def perturb(system, uncertainty, rng=None):
+    """A random estimate ``(A_hat, B_hat)`` whose errors meet ``uncertainty``.
+
+    ``A_hat = A - Delta_A`` with ``Delta_A`` uniform entries scaled to the
+    boundary of the budget (same for B). Returns a :class:`LinearSystem`.
+    """
+    return _shift(system, uncertainty, rng, sign=-1.0)
+
+
+def sample_in_uncertainty(system, uncertainty, rng=None):
+    """A random system ``(A + Delta_A, B + Delta_B)`` on the boundary of the
+    uncertainty set around ``system`` (used to test Theorem 3.1)."""
+    return _shift(system, uncertainty, rng, sign=1.0)
+
+
+def _shift(system, uncertainty, rng, sign):
+    if not isinstance(system, LinearSystem):
+        raise TypeError(f"system must be a LinearSystem, got {type(system).__name__}")
+    if not isinstance(uncertainty, Uncertainty):
+        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    rng = np.random.default_rng(rng)
+    dA = _scaled_error(system.A.shape, uncertainty.eps_A_2, uncertainty.eps_A_inf, rng)
+    dB = _scaled_error(system.B.shape, uncertainty.eps_B_2, uncertainty.eps_B_inf, rng)
+    return LinearSystem(system.A + sign * dA, system.B + sign * dB)

@@ -1,0 +1,243 @@
+"""Fixtures for the browser tests (conventions in README.md beside this file).
+
+One throwaway JupyterLab server and one headless Debian Chromium serve the whole session; each
+widget notebook gets one Lab tab, opened and Run-All'ed once, shared by that notebook's tests.
+Playwright is imported lazily so that collection works (and tests skip) without it.
+"""
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+MARKER = "cslqr_lib.widgets"  # a notebook whose source mentions this is a widget notebook
+CHROMIUM = os.environ.get("CSLQR_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+EXPECT_MS = 60_000    # every wait after one slider move (Playwright's own default is 5 s)
+RUN_ALL_MS = 300_000  # Run All of a real notebook under CSLQR_FAST=1, same budget as nbmake
+SCREENSHOT_DIR = Path(os.environ.get("CSLQR_SCREENSHOT_DIR", REPO / "test-artifacts" / "screenshots"))
+SCREENSHOTS = []      # paths saved this session, listed in the terminal summary
+
+
+def widget_notebooks():
+    """The toy fixtures, then every notebooks/*.ipynb whose source contains MARKER."""
+    real = [p for p in sorted((REPO / "notebooks").glob("*.ipynb"))
+            if MARKER in p.read_text(encoding="utf-8")]
+    return sorted((HERE / "fixtures").glob("*.ipynb")) + real
+
+
+def _missing_browser():
+    """Why the browser tests cannot run here, or None."""
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "the playwright Python package is not importable"
+    if not os.access(CHROMIUM, os.X_OK):
+        return f"no Chromium at {CHROMIUM} (apt-get install chromium, or set CSLQR_CHROMIUM)"
+    return None
+
+
+@pytest.fixture(scope="session")
+def browser_context(tmp_path_factory):
+    """A persistent Chromium context on an empty profile; skips (or fails) if unavailable."""
+    reason = _missing_browser()
+    if reason:
+        if os.environ.get("CSLQR_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"CSLQR_REQUIRE_BROWSER=1 but {reason}", pytrace=False)
+        pytest.skip(f"browser tests skipped: {reason}")
+    from playwright.sync_api import expect, sync_playwright
+    expect.set_options(timeout=EXPECT_MS)
+    with sync_playwright() as pw:
+        context = pw.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM,
+            headless=True, args=CHROMIUM_ARGS, viewport={"width": 1280, "height": 900})
+        context.set_default_timeout(EXPECT_MS)
+        yield context
+        context.close()
+
+
+def _write_settings(settings):
+    """Lab user settings: no news/update toast over the page, every cell attached to the DOM."""
+    for plugin, values in {"apputils-extension/notification": {"fetchNews": "false",
+                                                               "checkForUpdates": False},
+                           "notebook-extension/tracker": {"windowingMode": "none"}}.items():
+        path = settings / "@jupyterlab" / f"{plugin}.jupyterlab-settings"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(values))
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stop(proc):
+    """SIGTERM the server's process group (the server shuts its kernels down), SIGKILL if stuck."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)  # pgid == pid: started with start_new_session=True
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=20)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+@pytest.fixture(scope="session")
+def lab_server(tmp_path_factory, browser_context):
+    """JupyterLab on 127.0.0.1 serving copies of the widget notebooks; yields its base URL."""
+    base = tmp_path_factory.mktemp("jupyterlab")
+    root = base / "root"  # copies, so autosave never touches the committed notebooks
+    for nb in widget_notebooks():
+        (root / nb.parent.name).mkdir(parents=True, exist_ok=True)
+        shutil.copy(nb, root / nb.parent.name / nb.name)
+    _write_settings(base / "settings")
+    env = {**os.environ, "JUPYTER_CONFIG_DIR": str(base / "config"),
+           "JUPYTER_RUNTIME_DIR": str(base / "runtime"), "CSLQR_FAST": "1",
+           "MPLBACKEND": "module://matplotlib_inline.backend_inline"}  # as in the notebooks
+    port = _free_port()
+    cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--ip=127.0.0.1",
+           f"--port={port}", "--ServerApp.port_retries=0", "--ServerApp.token=",
+           "--ServerApp.password=", f"--ServerApp.root_dir={root}",
+           f"--LabApp.user_settings_dir={base / 'settings'}",
+           f"--LabApp.workspaces_dir={base / 'workspaces'}",
+           "--LabApp.expose_app_in_browser=True"]  # window.jupyterapp: kernel and cell state
+    log_path = base / "server.log"
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen(cmd, cwd=root, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(300):  # readiness poll, about 60 s at most
+            try:
+                urllib.request.urlopen(f"{url}/api/status", timeout=2).close()
+                break
+            except OSError:
+                pass
+            try:  # doubles as the poll interval; returns at once if the server died
+                proc.wait(timeout=0.2)
+                pytest.fail(f"JupyterLab exited ({proc.returncode}):\n{log_path.read_text()[-3000:]}")
+            except subprocess.TimeoutExpired:
+                pass
+        else:
+            pytest.fail(f"JupyterLab did not come up on {url}; log: {log_path}")
+        yield url
+    finally:
+        _stop(proc)
+
+
+# JavaScript run in the page. `id` names the notebook panel this tab opened.
+_PANEL = "const panel = [...window.jupyterapp.shell.widgets('main')].find(w => w.id === id);"
+_IDLE = _PANEL + """
+  const kernel = panel?.sessionContext?.session?.kernel;
+  if (!kernel || kernel.status !== 'idle') return false;
+  const cells = Array.from(panel.content.model.cells).filter(c => c.type === 'code');
+  const errored = cells.some(c => Array.from({length: c.outputs.length},
+                                             (_, i) => c.outputs.get(i).type).includes('error'));
+  // Done when every non-empty code cell ran to completion, or a cell errored (Run All stops there).
+  return errored || cells.every(c => !c.sharedModel.getSource().trim()
+                                || (c.executionCount !== null && c.executionState !== 'running'));"""
+_ERRORS = _PANEL + """
+  return Array.from(panel.content.model.cells).filter(c => c.type === 'code').flatMap(c =>
+    Array.from({length: c.outputs.length}, (_, i) => c.outputs.get(i).toJSON())
+      .filter(o => o.output_type === 'error').map(o => `${o.ename}: ${o.evalue}`));"""
+
+
+class LabNotebook:
+    """One notebook open in a Lab tab: the page object the tests talk to."""
+
+    def __init__(self, context, url, notebook):
+        from playwright.sync_api import expect
+        self.expect, self.path = expect, notebook
+        self.metadata = json.loads(notebook.read_text(encoding="utf-8"))["metadata"]
+        self.page = context.new_page()
+        rel = urllib.parse.quote(f"{notebook.parent.name}/{notebook.name}")
+        self.page.goto(f"{url}/lab/tree/{rel}?reset")  # ?reset: no tabs restored from before
+        self.page.wait_for_function("() => window.jupyterapp?.shell.currentWidget?.sessionContext"
+                                    "?.session?.kernel?.status === 'idle'")
+        self.id = self.page.evaluate("() => window.jupyterapp.shell.currentWidget.id")
+        self.panel = self.page.locator(f'[id="{self.id}"]')
+
+    def js(self, body):
+        return self.page.evaluate(f"(id) => {{ {body} }}", self.id)
+
+    def wait_idle(self, timeout=EXPECT_MS):
+        """Kernel idle and no cell queued or running; the status bar agrees."""
+        self.page.wait_for_function(f"(id) => {{ {_IDLE} }}", arg=self.id, timeout=timeout)
+        self.expect(self.page.locator("#jp-main-statusbar")).to_contain_text("Idle")
+
+    def run_all(self):
+        """Clear stale outputs, then menu Run -> Run All Cells, and wait for the kernel."""
+        self.page.evaluate("() => window.jupyterapp.commands"
+                           ".execute('notebook:clear-all-cell-outputs')")
+        self.page.locator(".lm-MenuBar-itemLabel").filter(has_text=_exact("Run")).click()
+        self.page.locator(".lm-Menu-itemLabel").filter(has_text=_exact("Run All Cells")).click()
+        self.wait_idle(timeout=RUN_ALL_MS)
+
+    def slider(self, description):
+        """The first slider labelled exactly `description`, or None."""
+        label = self.page.locator(".widget-label").filter(has_text=_exact(description))
+        found = self.panel.locator(".widget-slider").filter(has=label)
+        return found.first if found.count() else None
+
+    def plot(self, slider):
+        """The figure in the widget Output of the cell that shows `slider`."""
+        cell = self.panel.locator(".jp-CodeCell").filter(has=slider)
+        return cell.locator(".widget-output .jp-OutputArea-output img")
+
+    def widget_output(self, slider):
+        return self.panel.locator(".jp-CodeCell").filter(has=slider).locator(".widget-output")
+
+    def errors(self):
+        """Cell outputs of type error, and stderr tracebacks anywhere (widget Outputs too)."""
+        shown = self.panel.locator('.jp-RenderedText[data-mime-type="application/vnd.jupyter.stderr"]')
+        tracebacks = [t[:500] for t in shown.all_inner_texts() if "Traceback" in t]
+        return self.js(_ERRORS) + tracebacks
+
+    def screenshot(self, name):
+        SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
+        path = SCREENSHOT_DIR / f"{name}.png"
+        self.page.screenshot(path=str(path))
+        SCREENSHOTS.append(path)
+        print(f"screenshot: {path}")
+        return path
+
+    def close(self):
+        self.js(_PANEL + " return panel.sessionContext.shutdown();")  # stop this tab's kernel
+        self.page.close()
+
+
+def _exact(text):
+    return re.compile(rf"^\s*{re.escape(text)}\s*$")
+
+
+@pytest.fixture(scope="module", params=widget_notebooks(),
+                ids=lambda p: f"{p.parent.name}/{p.stem}")
+def lab_notebook(request, browser_context, lab_server):
+    """The notebook opened in Lab with all cells run; a final screenshot when its tests end."""
+    nb = LabNotebook(browser_context, lab_server, request.param)
+    nb.run_all()
+    yield nb
+    nb.screenshot(f"{request.param.stem}-final")
+    nb.close()
+
+
+def pytest_terminal_summary(terminalreporter):
+    if SCREENSHOTS:
+        terminalreporter.write_sep("-", "browser screenshots")
+        for path in SCREENSHOTS:
+            terminalreporter.write_line(str(path))
