@@ -4,6 +4,7 @@ Recht, "Safely Learning to Control the Constrained Linear Quadratic Regulator"
 from .constraints import l1_robustness, worst_case_values
 from .controller import SLSController
 from .errors import InfeasibleError, SolverFailedError
+from .gap import GapDetails, robustness_gap, robustness_gap_details
 from .norms import h2_norm, hinf_bounds, hinf_norm, l1_norm
 from .polytope import Polytope
 from .problem import ConstrainedLQR
@@ -12,9 +13,9 @@ from .synthesis import SynthesisResult, smallest_tau, synthesize
 from .systems import LinearSystem, Uncertainty, double_integrator, perturb, sample_in_uncertainty
 
 __all__ = [
-    "ConstrainedLQR", "InfeasibleError", "LinearSystem", "Polytope", "SLSController",
+    "ConstrainedLQR", "GapDetails", "InfeasibleError", "LinearSystem", "Polytope", "SLSController",
     "SolverFailedError", "SynthesisResult", "Trajectory", "Uncertainty", "double_integrator",
     "h2_norm", "hinf_bounds", "hinf_norm", "l1_norm", "l1_robustness", "least_squares",
-    "perturb", "sample_in_uncertainty", "simulate", "smallest_tau", "synthesize",
+    "perturb", "robustness_gap", "robustness_gap_details", "sample_in_uncertainty", "simulate", "smallest_tau", "synthesize",
     "worst_case_values",
 ]

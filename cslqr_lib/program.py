@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import cvxpy as cp
 import numpy as np
 
-N_HINF_CUTS = 24
+N_HINF_CUTS = 36   # more slots make Clarabel's KKT factor much denser (measured cliff near 48 at L = 30)
 N_TAIL_CUTS = 8
 
 

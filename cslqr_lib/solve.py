@@ -125,7 +125,7 @@ def set_cut_values(prog, eA2, eB2):
         prog.par["Kw"].value = prog.tail_cuts.copy()
 
 
-def _worst_frequencies(taps, k=3):
+def _worst_frequencies(taps, k=6):
     """Up to ``k`` local maxima of sigma_max on a grid, largest first."""
     om, sig = sigma_on_grid(taps, max(129, 8 * taps.shape[0] + 1))
     ext = np.concatenate([[-np.inf], sig, [-np.inf]])
@@ -135,7 +135,7 @@ def _worst_frequencies(taps, k=3):
 
 
 def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-4,
-                    solver=None, accept_best=False):
+                    solver=None, accept_best=False, shrink_stalled=True):
     """Solve with H-infinity cuts until the solution is certified.
 
     Parameters
@@ -152,6 +152,10 @@ def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-
     accept_best : bool
         Free gamma only: after ``max_rounds`` return the best certified point
         (feasible, value not yet within ``rtol`` of the lower bound) instead of raising.
+    shrink_stalled : bool
+        Fixed level: when Kelley's method stalls (12 rounds, within 2%), shrink the
+        level by the excess (sound, slightly conservative). ``False``: keep cutting
+        and raise :class:`SolverFailedError` after ``max_rounds`` (the caller falls back).
     """
     st = prog.structure
     has_p1 = "p1" in prog.par
@@ -201,8 +205,11 @@ def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-
                 _add_tail_cut(prog, V)
             if level is not None and has_p1:
                 ratio = gamma / level if level > 0 else np.inf
-                if ratio < 1 + 1e-2:      # the relaxation is close: shrink the level a bit
-                    prog.par["p1"].value = prog.par["p1"].value / ratio ** 1.2
+                # Cuts approach the ball from outside; once close (or stalled, as
+                # Kelley's method can be), shrink the level by the excess.
+                if (ratio < 1 + rtol or (round_ >= 8 and ratio < 1 + 1e-3)
+                        or (shrink_stalled and round_ >= 12 and ratio < 1.02)):
+                    prog.par["p1"].value = prog.par["p1"].value / ratio ** 1.5
     except BaseException:
         if has_p1:
             prog.par["p1"].value = p1_nominal

@@ -8,7 +8,7 @@ import numpy as np
 
 from . import constraints as cons
 from ._validate import as_nonneg, as_positive_int, as_unit_interval
-from .errors import InfeasibleError
+from .errors import InfeasibleError, SolverFailedError
 from .problem import ConstrainedLQR
 from .program import Structure, get_program
 from .solve import _Infeasible, solve_with_cuts
@@ -193,11 +193,27 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
         return _result(setup, pt, 0.0, 0.0, sigma_eta, pt.n_solves)
     if tau is not None:
         try:
-            pt = setup.solve(tau, gamma, solver)
+            if gamma is None:
+                pt = setup.solve(tau, gamma, solver)
+            else:
+                pt = _fixed_gamma(setup, tau, gamma, solver)
         except _Infeasible:
             raise _diagnose(setup, tau=tau, gamma=gamma) from None
-        return _result(setup, pt, tau, gamma, sigma_eta, pt.n_solves)
+        res = _result(setup, pt, tau, gamma, sigma_eta, pt.n_solves)
+        res.info["hinf_method"] = getattr(pt, "method", "cuts")
+        return res
     return _optimise_tau(setup, gamma, sigma_eta, solver)
+
+
+def _fixed_gamma(setup, tau, gamma, solver):
+    """Fixed (gamma, tau): cutting planes, and the exact Gram LMI (lmi.py) if they stall."""
+    try:
+        return setup.solve(tau, gamma, solver, max_rounds=25, shrink_stalled=False)
+    except SolverFailedError:
+        from .lmi import lmi_point
+        pt = lmi_point(setup, tau, gamma)
+        pt.method = "lmi"
+        return pt
 
 
 def _value(pt, gamma):
@@ -249,11 +265,14 @@ def _optimise_tau(setup, gamma, sigma_eta, solver):
                 b = lo + GOLDEN * (hi - lo)
                 fb = f(b)
     t_best = min(evals, key=evals.get)
-    pt = setup.solve(t_best, gamma, solver)          # tight solve at the chosen tau
+    # Tight solve at the chosen tau. Kelley's method can crawl on the last digits: the best
+    # certified point is kept (always feasible) and the remaining gap reported in info.
+    pt = setup.solve(t_best, gamma, solver, max_rounds=40, accept_best=True)
     n_solves[0] += pt.n_solves
     res = _result(setup, pt, t_best, gamma, sigma_eta, n_solves[0])
     res.info["tau_evaluations"] = sorted(evals.items())
     res.info["tau_min"] = tau_min
+    res.info["relative_gap"] = res.bound / pt.lower - 1 if pt.lower > 0 else math.nan
     return res
 
 

@@ -1,0 +1,448 @@
+"""The paper's bounds as computable numbers: Theorem 4.1, the FIR theorem of
+Appendix A (Theorem A.5 with Lemma A.4's constants), Theorem 5.1 and Corollary
+5.2 up to their absolute constants, and the small-ball Propositions C.1 / C.2.
+
+Sound versus printed (NOTES errata 2, 4, 5). Errata 2 and 4 are typos with no
+numerical effect. Erratum 5 changes the FIR theorem: its proof ends with
+``1/(1 - 3 sqrt2 zeta_2) <= 6 sqrt2 zeta_2``, which is false; what holds is
+``1/(1 - 3 sqrt2 zeta_2) <= 1 + 6 sqrt2 zeta_2`` for ``zeta_2 <= 1/(6 sqrt2)``.
+The sound version (default) therefore requires ``zeta_2 <= 1/(6 sqrt2)`` for
+the printed right-hand side (or uses the unsimplified ``form="exact"``); the
+printed condition ``zeta_2 < 1/(3 sqrt2)`` is behind ``printed=True``.
+Erratum 1 (the L1 bound) enters through ``zeta_inf`` and ``M_zeta``, i.e. the
+``paper_l1`` switch of :func:`cslqr_lib.robustness_gap_details`.
+
+Every function returns a :class:`Bound` whose ``value`` is ``math.inf`` when
+the result does not apply (with ``reason`` saying why), never NaN.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import constraints as cons
+from ._validate import as_nonneg, as_positive_int
+from .gap import GapDetails
+from .norms import hinf_norm
+from .problem import ConstrainedLQR
+from .systems import LinearSystem, Uncertainty
+
+SQRT2 = math.sqrt(2.0)
+
+
+@dataclass
+class Bound:
+    """A right-hand side and whether its hypotheses hold.
+
+    value : the bound (``inf`` when ``applies`` is False)
+    applies : every hypothesis of the result holds
+    reason : the failed hypotheses, or ""
+    terms : the ingredients (zeta_2, zeta_inf, M, norms, conditions, ...)
+    """
+
+    value: float
+    applies: bool
+    reason: str = ""
+    terms: dict = field(default_factory=dict)
+
+
+def _finish(value, failed, terms):
+    terms["formula"] = float(value)          # the right-hand side whether or not it applies
+    if failed:
+        return Bound(math.inf, False, "; ".join(failed), terms)
+    return Bound(float(value), True, "", terms)
+
+
+def _check_details(details):
+    if not isinstance(details, GapDetails):
+        raise TypeError(f"details must be a GapDetails (from robustness_gap_details), "
+                        f"got {type(details).__name__}")
+
+
+# ---------------------------------------------------------------------------- Theorem 4.1
+def theorem_4_1(details, uncertainty, K_star_hinf=None, phi_x_star_hinf=None, form="printed"):
+    """Right-hand side of Theorem 4.1 (suboptimality of (4.1) on the true system).
+
+    ``form="printed"``: ``4 sqrt2 (1 + M) (eps_A_2 + eps_B_2 ||K*||_Hinf) ||Phi*_x||_Hinf + M``
+    (needs ``K_star_hinf`` and ``phi_x_star_hinf``).
+    ``form="zeta"``: ``4 sqrt2 (1 + M) zeta_2 + M``, what the proof establishes before its last
+    step ``zeta_2 <= (eps_A_2 + eps_B_2 ||K*||) ||Phi*_x||``; never larger than "printed".
+    ``form="exact"``: ``(1 + M) / (1 - 2 sqrt2 zeta_2) - 1``, the proof before ``x/(1-x) <= 2x``.
+
+    Hypotheses: (4.2) feasible (``M`` finite), ``zeta_2 <= 1/(4 sqrt2)``, ``zeta_inf <= 1/2``.
+
+    Parameters
+    ----------
+    details : GapDetails from ``robustness_gap_details(true_prob, uncertainty, ...)``
+    uncertainty : Uncertainty (the eps used for ``details``)
+    """
+    _check_details(details)
+    z2, zi, M = details.zeta_2, details.zeta_inf, details.M
+    terms = dict(zeta_2=z2, zeta_inf=zi, M=M, zeta_2_max=1 / (4 * SQRT2), zeta_inf_max=0.5)
+    failed = []
+    if not math.isfinite(M):
+        failed.append("(4.2) is infeasible (M_zeta = inf)" + (f": {details.reason}" if details.reason else ""))
+    if z2 > 1 / (4 * SQRT2):
+        failed.append(f"zeta_2 = {z2:.4g} > 1/(4 sqrt2) = {1 / (4 * SQRT2):.4g}")
+    if zi > 0.5:
+        failed.append(f"zeta_inf = {zi:.4g} > 1/2")
+    Mv = M if math.isfinite(M) else 0.0
+    if form == "printed":
+        if K_star_hinf is None or phi_x_star_hinf is None:
+            raise ValueError("form='printed' needs K_star_hinf and phi_x_star_hinf "
+                             "(e.g. from star_norms(details)); or use form='zeta'")
+        c = (uncertainty.eps_A_2 + uncertainty.eps_B_2 * K_star_hinf) * phi_x_star_hinf
+        terms["zeta_2_upper"] = c
+        value = 4 * SQRT2 * (1 + Mv) * c + Mv
+    elif form == "zeta":
+        value = 4 * SQRT2 * (1 + Mv) * z2 + Mv
+    elif form == "exact":
+        x = 2 * SQRT2 * z2
+        value = (1 + Mv) / (1 - x) - 1 if x < 1 else math.inf
+    else:
+        raise ValueError(f"form must be 'printed', 'zeta' or 'exact', got {form!r}")
+    return _finish(value, failed, terms)
+
+
+def star_norms(details):
+    """``||Phi*_x||_Hinf``, ``||Phi*_u||_Hinf``, ``||K*||_Hinf``, ``||K*||_L1``,
+    ``||Phi*_x||_L1`` and ``||[Phi*_x; Phi*_u]||`` (H-inf, L1) of the true optimum
+    ``details.phi_star`` (Theorem 4.1, Theorem A.5, Corollary 5.2). Certified upper bounds."""
+    from .closed_loop import controller_norms
+    from .norms import l1_norm, stack_taps
+    s = details.phi_star
+    n, d = s.phi_x.shape[1], s.phi_u.shape[1]
+    K_hinf, K_l1 = controller_norms(s.controller(), n, d)
+    stack = stack_taps(s.phi_x, s.phi_u)
+    return dict(phi_x_hinf=hinf_norm(s.phi_x), phi_u_hinf=hinf_norm(s.phi_u), K_hinf=K_hinf,
+                K_l1=K_l1, phi_x_l1=l1_norm(s.phi_x), stack_hinf=hinf_norm(stack),
+                stack_l1=l1_norm(stack))
+
+
+# ---------------------------------------------------------------------------- Appendix A
+def fir_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None):
+    """``M_zeta`` for the FIR theorem: (4.2) with the *modified* doubly robust sets of
+    Appendix A (``3 zeta_inf / (1 - 3 zeta_inf)`` in place of ``2 zeta_inf / (1 - 2 zeta_inf)``).
+
+    Same method as :func:`cslqr_lib.robustness_gap_details` (exact FIR of length ``L``,
+    ``V = 0``), whose factor 2 is fixed; returns a GapDetails (``M = inf`` when
+    ``zeta_inf >= 1/3`` or the sets cannot be met).
+    """
+    from .solve import _Infeasible, solve_with_cuts
+    from .synthesis import _Setup, _result, synthesize
+    from .gap import robustness_gap_details
+    if not isinstance(true_prob, ConstrainedLQR):
+        raise TypeError(f"true_prob must be a ConstrainedLQR, got {type(true_prob).__name__}")
+    base = robustness_gap_details(true_prob, uncertainty, L, paper_l1,
+                                  phi_star=phi_star if phi_star is not None else synthesize(true_prob, L))
+    star, zi, z2 = base.phi_star, base.zeta_inf, base.zeta_2
+    out = GapDetails(star.cost, math.inf, z2, zi, math.inf, star)
+    if zi >= 1 / 3:
+        out.reason = f"zeta_inf = {zi:.3f} >= 1/3: the factor 3 zeta/(1 - 3 zeta) is undefined"
+        return out
+    setup = _Setup(true_prob, star.L, uncertainty, 0.0, paper_l1, tail=False)
+    sigma = true_prob.sigma_w / (1 - zi)
+    m0 = max(true_prob.sigma_w, float(np.max(np.abs(true_prob.x0))))
+    c_tau = 3 * zi / (1 - 3 * zi) * m0
+    tau_level = zi * (1 + 1e-7) + 1e-12
+    h_level = SQRT2 * z2 * (1 + 1e-7) + 1e-12
+    setup.set_tau(tau_level, c_tau=c_tau, sigma=sigma)
+    P = setup.prog.par
+    P["s_lo"].value = P["s_hi"].value = 1.0
+    P["p1"].value, P["p0"].value = h_level, 0.0
+    try:
+        pt = solve_with_cuts(setup.prog, true_prob.system.A, true_prob.system.B,
+                             uncertainty.eps_A_2, uncertainty.eps_B_2, level=h_level,
+                             checks=setup.checks(tau_level, c_tau=c_tau, sigma=sigma))
+    except _Infeasible:
+        out.reason = "the modified doubly robust constraints (factor 3) cannot be met"
+        return out
+    out.phi_c = _result(setup, pt, tau_level, 0.0, 0.0, pt.n_solves)
+    out.J_c = pt.cost
+    out.M = max((pt.cost - star.cost) / star.cost, 0.0)
+    return out
+
+
+@dataclass
+class DecayConstants:
+    """Lemma A.4: ``||Phi^c_x(k)||_p <= C_star rho^k`` and ``||(I - Delta)^{-1}[k]||_p <= C_Delta rho^k``
+    (p = 2, inf) at a common ``rho_max``; then ``C = C_star C_Delta / log((rho_max + 1)/(2 rho_max))``
+    and ``rho = (rho_max + 1)/2`` bound the response of ``K_c`` on the estimate.
+
+    tail_2, tail_inf : the actual ``||Phi~(L+1)||_p`` of that response at the synthesis length L
+    (what the proof of Lemma A.6 needs; ``C rho^(L+1)`` is Lemma A.4's bound on it).
+    """
+
+    C_star: float
+    C_Delta: float
+    rho_max: float
+    C: float
+    rho: float
+    tail_2: float = math.nan
+    tail_inf: float = math.nan
+
+
+def _max_norms(taps):
+    return np.maximum(np.linalg.norm(taps, 2, axis=(1, 2)), np.abs(taps).sum(axis=2).max(axis=1))
+
+
+def lemma_a4_constants(phi_c, true_system, estimate, L, zeta_2, zeta_inf, n_taps=3000, n_rho=60):
+    """Estimate Lemma A.4's ``C`` and ``rho`` for ``K_c`` (``phi_c``) on ``estimate``, choosing
+    the common ``rho_max`` that minimises the FIR theorem's required ``L``.
+
+    ``Delta = -(Delta_A Phi^c_x + Delta_B Phi^c_u)`` with ``Delta_A = A* - A_hat``; the taps of
+    ``(I - Delta)^{-1}`` come from the recursion ``N(0) = I``, ``N(k) = sum_t Delta(t) N(k - t)``
+    over ``n_taps`` steps. For each ``rho_max`` on a grid in ``(r, 1)``, ``r`` the decay rate of
+    ``N`` (spectral radius of the closed loop of ``K_c`` on the estimate), ``C(rho) = max_k
+    ||M(k)||_p / rho^k``. The values are estimates: a ``rho_max`` whose maximum sits in the last
+    half of the computed taps is discarded.
+
+    Parameters
+    ----------
+    phi_c : SynthesisResult of (4.2) (``GapDetails.phi_c``)
+    true_system, estimate : LinearSystem
+    L : synthesis FIR length (for the tail values)
+    zeta_2, zeta_inf : of the theorem (they select ``rho_max``)
+
+    Returns
+    -------
+    DecayConstants (``C = inf`` when ``(I - Delta)^{-1}`` does not decay).
+    """
+    from .closed_loop import closed_loop, responses
+    for name, s in (("true_system", true_system), ("estimate", estimate)):
+        if not isinstance(s, LinearSystem):
+            raise TypeError(f"{name} must be a LinearSystem, got {type(s).__name__}")
+    L = as_positive_int(L, "L")
+    dA, dB = true_system.A - estimate.A, true_system.B - estimate.B
+    Px, Pu = phi_c.phi_x, phi_c.phi_u
+    Lc, n = Px.shape[0], Px.shape[1]
+    Delta = -(np.einsum("ij,tjk->tik", dA, Px) + np.einsum("ij,tjk->tik", dB, Pu))
+    N = np.zeros((n_taps + 1, n, n))
+    N[0] = np.eye(n)
+    for k in range(1, n_taps + 1):
+        m = min(k, Lc)
+        N[k] = np.einsum("tij,tjk->ik", Delta[:m], N[k - 1::-1][:m])
+    tilde = responses(phi_c.controller(), estimate, L + 1)[0][L]      # Phi~(L+1)
+    tail_2, tail_inf = float(np.linalg.norm(tilde, 2)), float(np.abs(tilde).sum(axis=1).max())
+    r = closed_loop(phi_c.controller(), estimate).spectral_radius
+    if r >= 1:
+        return DecayConstants(math.inf, math.inf, 1.0, math.inf, 1.0, tail_2, tail_inf)
+    a_star = _max_norms(Px)                 # k = 1..Lc
+    a_delta = _max_norms(N)                 # k = 0..n_taps
+    k_star = np.arange(1, Lc + 1)
+    k_delta = np.arange(n_taps + 1)
+    need = max((1 - SQRT2 * zeta_2) / (SQRT2 * zeta_2) if zeta_2 > 0 else math.inf,
+               (1 - zeta_inf) / zeta_inf if zeta_inf > 0 else math.inf)
+    best = None
+    with np.errstate(divide="ignore"):
+        log_star, log_delta = np.log(a_star), np.log(a_delta)
+    for rho_max in r + (1 - r) * np.linspace(0.02, 0.98, n_rho):
+        lr = math.log(rho_max)
+        ratio = log_delta - k_delta * lr
+        if int(np.argmax(ratio)) > n_taps // 2:
+            continue
+        C_star = math.exp(float(np.max(log_star - k_star * lr)))
+        C_delta = math.exp(float(np.max(ratio)))
+        C = C_star * C_delta / math.log((rho_max + 1) / (2 * rho_max))
+        rho = (rho_max + 1) / 2
+        Lmin = math.log(C * need) / math.log(1 / rho) - 1 if math.isfinite(need) else math.inf
+        if best is None or Lmin < best[0]:
+            best = (Lmin, DecayConstants(C_star, C_delta, float(rho_max), C, rho, tail_2, tail_inf))
+    if best is None:
+        return DecayConstants(math.inf, math.inf, 1.0, math.inf, 1.0, tail_2, tail_inf)
+    return best[1]
+
+
+def fir_length_condition(constants, zeta_2, zeta_inf):
+    """Theorem A.5's condition ``L >= log(C max((1 - sqrt2 z2)/(sqrt2 z2), (1 - z_inf)/z_inf))
+    / log(1/rho) - 1``: returns that smallest ``L`` (a float; ``inf`` if C is)."""
+    if not math.isfinite(constants.C) or zeta_2 <= 0 or zeta_inf <= 0:
+        return math.inf
+    need = max((1 - SQRT2 * zeta_2) / (SQRT2 * zeta_2), (1 - zeta_inf) / zeta_inf)
+    return math.log(constants.C * need) / math.log(1 / constants.rho) - 1
+
+
+def theorem_a_5(details_fir, uncertainty, L, constants=None, phi_x_star_hinf=None,
+                phi_u_star_hinf=None, form="printed", printed=False):
+    """Right-hand side of the FIR theorem (Theorem A.5) for ``K_hat(L)`` of ``min J_L``.
+
+    ``form="printed"``: ``6 sqrt2 (1 + M) (eps_A_2 ||Phi*_x||_Hinf + eps_B_2 ||Phi*_u||_Hinf) + M``;
+    ``form="zeta"``: ``6 sqrt2 (1 + M) zeta_2 + M``; ``form="exact"``:
+    ``(1 + M) / (1 - 3 sqrt2 zeta_2) - 1`` (the proof before its last simplification).
+
+    Hypotheses: ``M`` finite, computed with the factor-3 sets (:func:`fir_gap_details`);
+    ``zeta_inf < 1/3``; ``zeta_2 < 1/(3 sqrt2)``; and, sound version (default, NOTES erratum 5),
+    ``zeta_2 <= 1/(6 sqrt2)`` for the simplified forms "printed"/"zeta". ``printed=True`` drops that
+    extra condition, as the paper does. The length condition on ``L`` is checked when
+    ``constants`` (:func:`lemma_a4_constants`) are given and reported in ``terms`` either way.
+    """
+    _check_details(details_fir)
+    L = as_positive_int(L, "L")
+    z2, zi, M = details_fir.zeta_2, details_fir.zeta_inf, details_fir.M
+    terms = dict(zeta_2=z2, zeta_inf=zi, M=M)
+    failed = []
+    if not math.isfinite(M):
+        failed.append("the factor-3 doubly robust problem is infeasible (M_zeta = inf)"
+                      + (f": {details_fir.reason}" if details_fir.reason else ""))
+    if zi >= 1 / 3:
+        failed.append(f"zeta_inf = {zi:.4g} >= 1/3")
+    if z2 >= 1 / (3 * SQRT2):
+        failed.append(f"zeta_2 = {z2:.4g} >= 1/(3 sqrt2) = {1 / (3 * SQRT2):.4g}")
+    elif not printed and form != "exact" and z2 > 1 / (6 * SQRT2):
+        failed.append(f"zeta_2 = {z2:.4g} > 1/(6 sqrt2) = {1 / (6 * SQRT2):.4g}, needed for "
+                      "1/(1 - 3 sqrt2 zeta_2) <= 1 + 6 sqrt2 zeta_2 (NOTES erratum 5)")
+    if constants is not None:
+        Lmin = fir_length_condition(constants, z2, zi)
+        terms.update(L_min=Lmin, C=constants.C, rho=constants.rho)
+        if not L >= Lmin:
+            failed.append(f"L = {L} < {Lmin:.1f}, the length Lemma A.4's constants require")
+    Mv = M if math.isfinite(M) else 0.0
+    if form == "printed":
+        if phi_x_star_hinf is None or phi_u_star_hinf is None:
+            raise ValueError("form='printed' needs phi_x_star_hinf and phi_u_star_hinf (star_norms)")
+        c = uncertainty.eps_A_2 * phi_x_star_hinf + uncertainty.eps_B_2 * phi_u_star_hinf
+        terms["zeta_2_upper"] = c
+        value = 6 * SQRT2 * (1 + Mv) * c + Mv
+    elif form == "zeta":
+        value = 6 * SQRT2 * (1 + Mv) * z2 + Mv
+    elif form == "exact":
+        x = 3 * SQRT2 * z2
+        value = (1 + Mv) / (1 - x) - 1 if x < 1 else math.inf
+    else:
+        raise ValueError(f"form must be 'printed', 'zeta' or 'exact', got {form!r}")
+    return _finish(value, failed, terms)
+
+
+# ---------------------------------------------------------------------------- Section 5
+def _log(arg):
+    """``log(max(arg, e))``: the logarithms of Section 5 are taken as at least 1 (the usual
+    convention for bounds stated up to constants), so nothing turns negative or NaN."""
+    return np.log(np.maximum(arg, math.e))
+
+
+def theorem_5_1_T0(sigma_w, sigma_eta, n, d, C_x, C_u, rho, B_norm, x0_norm, T, delta=0.05,
+                   constant=1.0):
+    """``T_0`` of (5.3) times ``constant``: ``(n + d) log(d C_u^2/delta + (sigma_w^2/sigma_eta^2)
+    rho^2 C_u^2 C_K^2 / (delta (1 - rho^2)) (1 + ||B*||_2^2 + ||x0||_2^2 / (sigma_w^2 T)))``,
+    ``C_K^2 = n C_x^2 + d C_u^2``. The theorem needs ``T >~ T_0`` (absolute constant unknown).
+    ``log`` is taken as at least 1."""
+    sigma_w, sigma_eta = as_nonneg(sigma_w, "sigma_w"), as_nonneg(sigma_eta, "sigma_eta")
+    if sigma_eta == 0 or sigma_w == 0:
+        raise ValueError("Theorem 5.1 needs sigma_w > 0 and sigma_eta > 0 (excitation)")
+    if not 0 < rho < 1:
+        raise ValueError(f"rho must lie in (0, 1), got {rho!r}")
+    CK2 = n * C_x ** 2 + d * C_u ** 2
+    arg = (d * C_u ** 2 / delta + (sigma_w / sigma_eta) ** 2 * rho ** 2 * C_u ** 2 * CK2
+           / (delta * (1 - rho ** 2)) * (1 + B_norm ** 2 + x0_norm ** 2 / (sigma_w ** 2 * T)))
+    return float(constant * (n + d) * _log(arg))
+
+
+def theorem_5_1_bound(T, sigma_w, sigma_eta, n, d, C_x, C_u, rho, B_norm, x0_norm, delta=0.05,
+                      constant=1.0):
+    """Theorem 5.1's bound on ``max(||Delta_A||_2, ||Delta_B||_2)`` with its absolute constant set
+    to ``constant`` (default 1):
+
+    ``constant * sigma_w C_u / sigma_eta sqrt((n + d)/T) sqrt(log(d C_u/delta + (sigma_w/sigma_eta)
+    rho C_u C_K / (delta (1 - rho^2)) (1 + ||B*||_2 + ||x0||_2 / (sigma_w sqrt T))))``.
+
+    ``T`` may be an array; returns a float or an array of the same shape. ``log`` is taken as
+    at least 1. Response constants: ``Phi_x in (1/z) RH_inf(C_x, rho)``, i.e.
+    ``||Phi_x(k)||_2 <= C_x rho^(k-1)`` (see :func:`cslqr_lib.estimation.response_constants`).
+    """
+    sigma_w, sigma_eta = as_nonneg(sigma_w, "sigma_w"), as_nonneg(sigma_eta, "sigma_eta")
+    if sigma_eta == 0 or sigma_w == 0:
+        raise ValueError("Theorem 5.1 needs sigma_w > 0 and sigma_eta > 0 (excitation)")
+    if not 0 < rho < 1:
+        raise ValueError(f"rho must lie in (0, 1), got {rho!r}")
+    T = np.asarray(T, dtype=float)
+    if np.any(T <= 0):
+        raise ValueError("T must be positive")
+    CK = math.sqrt(n * C_x ** 2 + d * C_u ** 2)
+    arg = (d * C_u / delta + sigma_w / sigma_eta * rho * C_u * CK / (delta * (1 - rho ** 2))
+           * (1 + B_norm + x0_norm / (sigma_w * np.sqrt(T))))
+    val = constant * sigma_w * C_u / sigma_eta * np.sqrt((n + d) / T) * np.sqrt(_log(arg))
+    return float(val) if val.ndim == 0 else val
+
+
+def corollary_5_2_eps(T, sigma_w, sigma_eta, C_u, n, d, delta=0.05, constant=1.0):
+    """The error level of Corollary 5.2: ``eps = constant sigma_w C_u / sigma_eta sqrt((n+d)/T)
+    sqrt(log(d/delta))`` (the ``O(sqrt(log(d/delta)))`` taken as ``sqrt(log(d/delta))``;
+    ``log`` clipped at 1 so it stays positive)."""
+    return constant * sigma_w * C_u / sigma_eta * math.sqrt((n + d) / T) * math.sqrt(max(math.log(d / delta), 1.0))
+
+
+def corollary_5_2_uncertainty(eps, n, d):
+    """The budgets whose ``zeta``'s are those defining ``M_T``: ``eps_2 = eps`` and
+    ``eps_inf = eps sqrt(n + d)`` (the naive ``eps_inf <= sqrt(n) eps_2`` of the corollary's proof).
+    With ``paper_l1=True`` this gives exactly ``zeta_inf = eps sqrt(n+d) ||[Phi*_x; Phi*_u]||_L1``."""
+    e = as_nonneg(eps, "eps")
+    return Uncertainty(e, e, e * math.sqrt(n + d), e * math.sqrt(n + d))
+
+
+def corollary_5_2_T(T0, sigma_w, sigma_eta, C_u, n, d, K_star_l1, phi_x_star_l1, K_star_hinf,
+                    phi_x_star_hinf, constant=1.0):
+    """Condition (5.4) of Corollary 5.2 up to its constant: the right-hand side
+    ``T0 sigma_w^2 C_u^2 / sigma_eta^2 max((n+d)(1 + ||K*||_L1)^2 ||Phi*_x||_L1^2,
+    (1 + ||K*||_Hinf)^2 ||Phi*_x||_Hinf^2)``."""
+    a = (n + d) * (1 + K_star_l1) ** 2 * phi_x_star_l1 ** 2
+    b = (1 + K_star_hinf) ** 2 * phi_x_star_hinf ** 2
+    return constant * T0 * (sigma_w * C_u / sigma_eta) ** 2 * max(a, b)
+
+
+def corollary_5_2_bound(T, sigma_w, sigma_eta, C_u, n, d, M_T, K_star_hinf, phi_x_star_hinf,
+                        delta=0.05, constant=1.0):
+    """Corollary 5.2's suboptimality bound up to its constant:
+    ``constant sigma_w C_u/sigma_eta sqrt((n+d)/T) (1 + M_T)(1 + ||K*||_Hinf) ||Phi*_x||_Hinf
+    sqrt(log(d/delta)) + M_T`` (``inf`` when ``M_T`` is)."""
+    if not math.isfinite(M_T):
+        return math.inf
+    e = corollary_5_2_eps(T, sigma_w, sigma_eta, C_u, n, d, delta, constant)
+    return e * (1 + M_T) * (1 + K_star_hinf) * phi_x_star_hinf + M_T
+
+
+# ---------------------------------------------------------------------------- Appendix C
+def fourth_moment_ratio(distribution):
+    """``E[X^4] / (E[X^2])^2`` of a zero-mean scalar law: ``"uniform"`` 9/5, ``"rademacher"`` 1,
+    ``"gaussian"`` 3 (the ``C`` of Proposition C.1, the ``C_w`` of Proposition C.2)."""
+    table = {"uniform": 9 / 5, "rademacher": 1.0, "gaussian": 3.0}
+    if distribution not in table:
+        raise ValueError(f"distribution must be one of {sorted(table)}, got {distribution!r}")
+    return table[distribution]
+
+
+def paley_zygmund_bound(C, theta):
+    """Proposition C.1: ``P(|a + X| >= sqrt(theta E X^2)) >= (1 - theta)^2 / max(4, 3 C)`` for
+    every ``a`` when ``E X^4 <= C (E X^2)^2``."""
+    if not 0 < theta < 1:
+        raise ValueError(f"theta must lie in (0, 1), got {theta!r}")
+    if not C >= 1:
+        raise ValueError(f"C must be >= 1 (Jensen: E X^4 >= (E X^2)^2), got {C!r}")
+    return (1 - theta) ** 2 / max(4.0, 3.0 * C)
+
+
+def small_ball_threshold(M, Sigma, v):
+    """Proposition C.2's level ``sqrt(lambda_min(M Sigma M^T) / 2)`` for a unit vector ``v``
+    (the statement leaves ``||v||_2 = 1`` implicit; for other ``v`` the level scales with
+    ``||v||_2``, which is what is returned)."""
+    M, Sigma, v = np.atleast_2d(M), np.atleast_2d(Sigma), np.asarray(v, dtype=float)
+    lam = float(np.linalg.eigvalsh(M @ Sigma @ M.T).min())
+    return math.sqrt(max(lam, 0.0) / 2) * float(np.linalg.norm(v))
+
+
+def small_ball_bound(C_w, constant=192.0):
+    """Proposition C.2: ``P(|<v, mu + M w>| >= threshold) >= 1 / (constant C_w)``. The paper
+    takes ``constant = 192``; its own proof (Proposition C.1 with ``theta = 1/2`` and
+    ``C = 4 C_w``) gives ``(1/4) / max(4, 12 C_w) = 1/(48 C_w)``, so 48 is also valid."""
+    if not C_w >= 1:
+        raise ValueError(f"C_w must be >= 1, got {C_w!r}")
+    return 1.0 / (constant * C_w)
+
+
+def small_ball_probability_mc(a, X_samples, theta, second_moment=None):
+    """Monte Carlo estimate of ``P(|a + X| >= sqrt(theta E X^2))`` (Proposition C.1) from samples
+    of ``X``; ``second_moment`` defaults to the sample mean of ``X^2``. ``a`` may be an array."""
+    X = np.asarray(X_samples, dtype=float).ravel()
+    m2 = float(np.mean(X ** 2)) if second_moment is None else float(second_moment)
+    a = np.atleast_1d(np.asarray(a, dtype=float))
+    thr = math.sqrt(theta * m2)
+    return np.array([np.mean(np.abs(ai + X) >= thr) for ai in a])

@@ -1,0 +1,198 @@
+"""The closed loop of a plant and a controller in state space: its impulse
+responses (the *true* system responses), its LQR cost (the H2 norm of Section
+2.1) and state-space H-infinity / L1 norms.
+
+A controller enters through its realisation ``(A_K, B_K, C_K, D_K)``
+(:meth:`cslqr_lib.controller.SLSController.matrices`, Section 3.3), with
+``xi+ = A_K xi + B_K x`` and ``u = C_K xi + D_K x + eta``. A static gain
+``K`` (array (d, n)) is the realisation with no internal state. With the plant
+``x+ = A x + B u + w`` (eq. 1.1) the closed-loop state is ``s = [x; xi]``::
+
+    s+ = A_cl s + B_w w + B_eta eta,    x = C_x s,    u = C_u s + eta,
+
+    A_cl = [[A + B D_K, B C_K], [B_K, A_K]],  B_w = [I; 0],  B_eta = [B; 0],
+    C_x = [I, 0],  C_u = [D_K, C_K].
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import solve_discrete_are, solve_discrete_lyapunov
+
+from ._validate import as_matrix, as_positive_int
+from .norms import hinf_bounds
+from .systems import LinearSystem
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """Matrices of the closed loop described in the module docstring."""
+
+    A_cl: np.ndarray    # (N, N), N = n + controller order
+    B_w: np.ndarray     # (N, n)
+    B_eta: np.ndarray   # (N, d)
+    C_x: np.ndarray     # (n, N)
+    C_u: np.ndarray     # (d, N)
+
+    @property
+    def spectral_radius(self):
+        return float(np.max(np.abs(np.linalg.eigvals(self.A_cl))))
+
+    @property
+    def is_stable(self):
+        return self.spectral_radius < 1.0
+
+
+def controller_matrices(controller, n, d):
+    """``(A_K, B_K, C_K, D_K)`` of an SLS controller, a SynthesisResult or a static gain (d, n)."""
+    if hasattr(controller, "controller") and callable(controller.controller):
+        controller = controller.controller()          # a SynthesisResult
+    if hasattr(controller, "matrices"):
+        return tuple(np.asarray(M, dtype=float) for M in controller.matrices())
+    K = as_matrix(controller, "controller", (d, n))
+    return np.zeros((0, 0)), np.zeros((0, n)), np.zeros((d, 0)), K
+
+
+def closed_loop(controller, system):
+    """The closed loop of ``controller`` on ``system`` (module docstring).
+
+    Parameters
+    ----------
+    controller : SLSController, SynthesisResult or static gain array (d, n)
+    system : LinearSystem (e.g. the true system (A*, B*))
+    """
+    if not isinstance(system, LinearSystem):
+        raise TypeError(f"system must be a LinearSystem, got {type(system).__name__}")
+    n, d = system.n, system.d
+    A_K, B_K, C_K, D_K = controller_matrices(controller, n, d)
+    if D_K.shape != (d, n):
+        raise ValueError(f"the controller maps R^{D_K.shape[1]} to R^{D_K.shape[0]} but the "
+                         f"system has n = {n}, d = {d}")
+    m = A_K.shape[0]
+    A_cl = np.block([[system.A + system.B @ D_K, system.B @ C_K], [B_K, A_K]])
+    B_w = np.vstack([np.eye(n), np.zeros((m, n))])
+    B_eta = np.vstack([system.B, np.zeros((m, d))])
+    C_x = np.hstack([np.eye(n), np.zeros((n, m))])
+    C_u = np.hstack([D_K, C_K])
+    return ClosedLoop(A_cl, B_w, B_eta, C_x, C_u)
+
+
+def responses(controller, system, n_taps):
+    """The system responses actually achieved on ``system``: taps ``Phi_x(t)``,
+    ``Phi_u(t)`` for ``t = 1..n_taps`` of the map ``w -> (x, u)`` (eq. 1.2).
+
+    Returns ``phi_x`` (n_taps, n, n) and ``phi_u`` (n_taps, d, n); index 0 is ``Phi(1)``.
+    For a controller designed on an estimate these are ``Phi_hat (I + Delta_hat)^{-1}`` (eq. 2.3).
+    """
+    n_taps = as_positive_int(n_taps, "n_taps")
+    cl = closed_loop(controller, system)
+    S = cl.B_w
+    phi_x, phi_u = [], []
+    for _ in range(n_taps):
+        phi_x.append(cl.C_x @ S)
+        phi_u.append(cl.C_u @ S)
+        S = cl.A_cl @ S
+    return np.array(phi_x), np.array(phi_u)
+
+
+def _sqrt_psd(M):
+    lam, U = np.linalg.eigh((M + M.T) / 2)
+    return (U * np.sqrt(np.clip(lam, 0, None))) @ U.T
+
+
+def true_cost(controller, system, Q, R, method="lyapunov", tol=1e-13, max_taps=200000):
+    """LQR cost ``J(A, B, K)`` of Section 2.1 (the H2 norm, not squared) of the
+    closed loop of ``controller`` on ``system``; ``math.inf`` if it is unstable.
+
+    ``method="lyapunov"``: ``J^2 = tr(B_w^T P B_w)`` with
+    ``P = A_cl^T P A_cl + C_z^T C_z``, ``C_z = [Q^1/2 C_x; R^1/2 C_u]``.
+    ``method="impulse"``: ``J^2 = sum_t ||Q^1/2 Phi_x(t)||_F^2 + ||R^1/2 Phi_u(t)||_F^2``
+    summed until the remaining tail is below ``tol`` relative (a cross-check).
+
+    Parameters
+    ----------
+    controller : SLSController, SynthesisResult or static gain (d, n)
+    system : LinearSystem
+    Q : (n, n), R : (d, d)
+    """
+    cl = closed_loop(controller, system)
+    n, d = system.n, system.d
+    Q = as_matrix(Q, "Q", (n, n))
+    R = as_matrix(R, "R", (d, d))
+    if not cl.is_stable:
+        return math.inf
+    C_z = np.vstack([_sqrt_psd(Q) @ cl.C_x, _sqrt_psd(R) @ cl.C_u])
+    if method == "lyapunov":
+        P = solve_discrete_lyapunov(cl.A_cl.T, C_z.T @ C_z)
+        return float(np.sqrt(max(np.trace(cl.B_w.T @ P @ cl.B_w), 0.0)))
+    if method != "impulse":
+        raise ValueError(f"method must be 'lyapunov' or 'impulse', got {method!r}")
+    S, total, t = cl.B_w, 0.0, 0
+    Ak = np.eye(cl.A_cl.shape[0])
+    while t < max_taps:
+        term = float(np.sum((C_z @ S) ** 2))
+        total += term
+        S = cl.A_cl @ S
+        Ak = cl.A_cl @ Ak
+        t += 1
+        # Tail after t taps <= ||C_z||^2 ||S_t||_F^2 / (1 - ||A^t||^2) once ||A^t|| < 1.
+        a = np.linalg.norm(Ak, 2)
+        if a < 1 and t > 1:
+            tail = np.linalg.norm(C_z, 2) ** 2 * np.sum(S ** 2) / (1 - a ** 2)
+            if tail <= tol * total:
+                return float(np.sqrt(total))
+    raise ValueError(f"the impulse response did not decay within max_taps = {max_taps}; "
+                     "use method='lyapunov'")
+
+
+def _truncated_impulse(A, B, C, D, tol):
+    """Taps ``D, C B, C A B, ..., C A^(N-1) B`` with ``N`` the first power where
+    ``||A^N||_2`` and ``||A^N||_inf`` are both ``<= tol``, and bounds on the
+    2-norm and inf-norm sums of the omitted taps ``C A^j B``, ``j >= N``:
+    ``C A^(i + mN) B = (C A^i) (A^N)^m B`` gives
+    ``sum <= (sum_i ||C A^i||) ||B|| a / (1 - a)`` with ``a = ||A^N||`` (each norm).
+    Returns (taps (N + 1, p, m), tail_2, tail_inf)."""
+    taps, CA = [D], [C]
+    S, Ak = B, np.eye(A.shape[0])
+    while True:
+        taps.append(C @ S)
+        S, Ak = A @ S, A @ Ak
+        if len(CA) < len(taps) - 1:
+            CA.append(CA[-1] @ A)
+        a2, ainf = np.linalg.norm(Ak, 2), np.linalg.norm(Ak, np.inf)
+        if max(a2, ainf) <= tol:
+            break
+        if len(taps) > 100000:
+            raise ValueError("the impulse response did not decay within 100000 taps")
+    tail_2 = sum(np.linalg.norm(M, 2) for M in CA) * np.linalg.norm(B, 2) * a2 / (1 - a2)
+    tail_inf = sum(np.linalg.norm(M, np.inf) for M in CA) * np.linalg.norm(B, np.inf) * ainf / (1 - ainf)
+    return np.array(taps), float(tail_2), float(tail_inf)
+
+
+def controller_norms(controller, n, d, tol=1e-12):
+    """``||K||_Hinf`` and ``||K||_L1`` of ``K = Phi_u Phi_x^{-1}`` (Theorem 4.1, Corollary 5.2).
+
+    Certified upper bounds: the norm of the impulse response truncated where
+    ``||A_K^N||_2 <= tol`` plus a geometric bound on the rest. A controller
+    with ``rho(A_K) >= 1`` is not in RH_inf: both norms are ``math.inf``.
+    Returns ``(hinf, l1)``.
+    """
+    A_K, B_K, C_K, D_K = controller_matrices(controller, n, d)
+    if A_K.size == 0:
+        return float(np.linalg.norm(D_K, 2)), float(np.abs(D_K).sum(axis=1).max())
+    if np.max(np.abs(np.linalg.eigvals(A_K))) >= 1:
+        return math.inf, math.inf
+    taps, tail_2, tail_inf = _truncated_impulse(A_K, B_K, C_K, D_K, tol)
+    # ||z^-1 K||_Hinf = ||K||_Hinf, so the D tap may sit at index 0 of hinf_bounds' taps.
+    hinf = hinf_bounds(taps, rtol=1e-4)[1] + tail_2
+    l1 = float(np.abs(taps).sum(axis=(0, 2)).max()) + tail_inf
+    return float(hinf), l1
+
+
+def lqr_cost(system, Q, R):
+    """The unconstrained infinite-horizon LQR cost ``sqrt(tr P)`` (P from the DARE):
+    a lower bound on ``J_star`` of (2.1) for any constraint sets."""
+    Q = as_matrix(Q, "Q", (system.n, system.n))
+    R = as_matrix(R, "R", (system.d, system.d))
+    P = solve_discrete_are(system.A, system.B, Q, R)
+    return float(np.sqrt(np.trace(P)))

@@ -1,0 +1,131 @@
+"""The error system of Section 3.2 for a concrete model error ``(Delta_A, Delta_B)``.
+
+With responses ``(Phi_x, Phi_u, V)`` designed on ``(A_hat, B_hat)`` (eq. 3.4)
+and a true system ``A* = A_hat + Delta_A``, ``B* = B_hat + Delta_B``,
+
+    [zI - A*, -B*] [Phi_x; Phi_u] = I + delta_L,
+    delta_L = z^-L V - (Delta_A Phi_x + Delta_B Phi_u),
+
+so the true closed loop is ``[Phi_x; Phi_u] (I + delta_L)^{-1}`` (eq. 2.3 and
+the proof of Proposition A.6). The paper writes ``Delta_hat`` with the other
+sign convention; every norm is the same because the error set is symmetric.
+"""
+import numpy as np
+
+from ._validate import as_matrix, as_positive_int
+from .norms import hinf_bounds, l1_norm
+from .systems import LinearSystem, Uncertainty
+
+
+def delta_taps(phi_x, phi_u, V, Delta_A, Delta_B):
+    """Taps of ``delta_L`` (L, n, n): ``-(Delta_A Phi_x(t) + Delta_B Phi_u(t))``, plus ``V`` at ``t = L``."""
+    phi_x, phi_u = np.asarray(phi_x, float), np.asarray(phi_u, float)
+    n = phi_x.shape[1]
+    Delta_A = as_matrix(Delta_A, "Delta_A", (n, n))
+    Delta_B = as_matrix(Delta_B, "Delta_B", (n, phi_u.shape[1]))
+    D = -(np.einsum("ij,tjk->tik", Delta_A, phi_x) + np.einsum("ij,tjk->tik", Delta_B, phi_u))
+    if V is not None:
+        D[-1] = D[-1] + np.asarray(V, float)
+    return D
+
+
+def realised_norms(phi_x, phi_u, V, Delta_A, Delta_B):
+    """``(||delta_L||_L1, ||delta_L||_Hinf)`` for one model error (both exact up to the
+    certified H-infinity bracket, which returns its upper end)."""
+    D = delta_taps(phi_x, phi_u, V, Delta_A, Delta_B)
+    return l1_norm(D), hinf_bounds(D)[1]
+
+
+def true_response(phi_x, phi_u, V, Delta_A, Delta_B, T):
+    """``[Phi_x; Phi_u] (I + delta_L)^{-1}``: taps 1..T of the true closed loop.
+
+    ``D = (I + delta_L)^{-1}`` by the recursion ``D(0) = I``,
+    ``D(k) = -sum_{t=1}^{k} delta(t) D(k-t)``; then ``Phi~(k) = sum_t Phi(t) D(k-t)``
+    (Lemma A.1). Independent of the state-space route in :mod:`cslqr_lib.bruteforce`.
+
+    Returns
+    -------
+    phi_x_true : (T, n, n), phi_u_true : (T, d, n)
+    """
+    T = as_positive_int(T, "T")
+    delta = delta_taps(phi_x, phi_u, V, Delta_A, Delta_B)
+    L, n = delta.shape[0], delta.shape[1]
+    D = np.zeros((T, n, n))
+    D[0] = np.eye(n)
+    for k in range(1, T):
+        for t in range(1, min(k, L) + 1):
+            D[k] -= delta[t - 1] @ D[k - t]
+    out = []
+    for P in (np.asarray(phi_x, float), np.asarray(phi_u, float)):
+        R = np.zeros((T, P.shape[1], n))
+        for k in range(1, T + 1):
+            for t in range(1, min(k, L) + 1):
+                R[k - 1] += P[t - 1] @ D[k - t]
+        out.append(R)
+    return out[0], out[1]
+
+
+def in_budget(Delta_A, Delta_B, uncertainty, rtol=1e-9):
+    """True when ``||Delta_A||_p <= eps_A_p`` and ``||Delta_B||_p <= eps_B_p`` for p = 2, inf."""
+    u = uncertainty
+    ok = (np.linalg.norm(Delta_A, 2) <= u.eps_A_2 * (1 + rtol) + 1e-15,
+          np.linalg.norm(Delta_A, np.inf) <= u.eps_A_inf * (1 + rtol) + 1e-15,
+          np.linalg.norm(Delta_B, 2) <= u.eps_B_2 * (1 + rtol) + 1e-15,
+          np.linalg.norm(Delta_B, np.inf) <= u.eps_B_inf * (1 + rtol) + 1e-15)
+    return all(ok)
+
+
+def scale_into_budget(Delta_A, Delta_B, uncertainty):
+    """Scale ``(Delta_A, Delta_B)`` (each separately) onto the boundary of the budget.
+
+    Each matrix is multiplied by the largest factor keeping both its 2- and
+    inf-norm within budget, so at least one of them holds with equality.
+    """
+    u = uncertainty
+    out = []
+    for D, e2, ei in ((Delta_A, u.eps_A_2, u.eps_A_inf), (Delta_B, u.eps_B_2, u.eps_B_inf)):
+        D = np.asarray(D, float)
+        n2, ni = np.linalg.norm(D, 2), np.linalg.norm(D, np.inf)
+        out.append(np.zeros_like(D) if n2 == 0 else D * min(e2 / n2, ei / ni))
+    return out[0], out[1]
+
+
+def vertex_errors(n, d, uncertainty):
+    """Sign-aligned single-entry model errors on the boundary of the budget.
+
+    ``Delta_A = +-e_A e_i e_p^T`` and ``Delta_B = +-e_B e_l e_q^T`` with
+    ``e_A = min(eps_A_2, eps_A_inf)`` (a single entry has equal 2- and inf-norms),
+    over all rows, columns and signs: ``(2 n^2) (2 n d)`` pairs. Because the L1 norm
+    of each row of ``delta`` is convex in that row's error, the extreme points of
+    the l1 ball of a row (the rows of an inf-norm ball) are signed unit vectors,
+    and a one-row error has equal 2- and inf-norms, these include an error that
+    maximises ``||delta_L||_L1`` over the whole budget whenever
+    ``eps_2 >= eps_inf`` (e.g. :meth:`Uncertainty.uniform`).
+
+    Returns
+    -------
+    list of (Delta_A (n, n), Delta_B (n, d))
+    """
+    if not isinstance(uncertainty, Uncertainty):
+        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    eA = min(uncertainty.eps_A_2, uncertainty.eps_A_inf)
+    eB = min(uncertainty.eps_B_2, uncertainty.eps_B_inf)
+    As, Bs = [], []
+    for i in range(n):
+        for p in range(n):
+            for s in (1.0, -1.0):
+                M = np.zeros((n, n))
+                M[i, p] = s * eA
+                As.append(M)
+    for i in range(n):
+        for q in range(d):
+            for s in (1.0, -1.0):
+                M = np.zeros((n, d))
+                M[i, q] = s * eB
+                Bs.append(M)
+    return [(a, b) for a in As for b in Bs]
+
+
+def shifted(system, Delta_A, Delta_B):
+    """The system ``(A + Delta_A, B + Delta_B)``."""
+    return LinearSystem(system.A + Delta_A, system.B + Delta_B)

@@ -1,0 +1,103 @@
+"""The robustness cost gap ``M_zeta`` of (4.3): how much the optimal cost on
+the true system rises when the constraints are made doubly robust (4.2)."""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import constraints as cons
+from .errors import InfeasibleError
+from .norms import hinf_norm, stack_taps
+from .problem import ConstrainedLQR
+from .solve import _Infeasible, solve_with_cuts
+from .synthesis import SynthesisResult, _Setup, _result, synthesize
+from .systems import Uncertainty
+
+
+@dataclass
+class GapDetails:
+    """Everything behind ``M_zeta``.
+
+    J_star : optimal cost of Proposition 2.1 on the true system (FIR length L).
+    J_c : optimal cost of (4.2), ``inf`` when infeasible.
+    zeta_2 : ``||[eA2 Phi*_x; eB2 Phi*_u]||_Hinf`` (certified upper bound).
+    zeta_inf : L1 term of ``Phi*`` (sound sum, or printed stack with ``paper_l1``).
+    M : ``(J_c - J_star) / J_star`` (4.3); ``inf`` when (4.2) is infeasible.
+    phi_star, phi_c : SynthesisResult of Prop 2.1 and of (4.2) (``None`` if infeasible).
+    reason : why (4.2) is infeasible, or "".
+    """
+
+    J_star: float
+    J_c: float
+    zeta_2: float
+    zeta_inf: float
+    M: float
+    phi_star: SynthesisResult
+    phi_c: SynthesisResult = None
+    reason: str = ""
+
+
+def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None):
+    """Compute ``M_zeta`` (4.3) via the doubly robust problem (4.2), as exact FIR problems.
+
+    (4.2) on the true system: ``||[eA2 Phi_x; eB2 Phi_u]||_Hinf <= zeta_2``,
+    L1 term ``<= zeta_inf``, and the doubly robust constraints ``G-bar^zeta``:
+    ``sigma_w`` replaced by ``sigma_w / (1 - zeta_inf)`` and the tightening
+    factor by ``2 zeta_inf / (1 - 2 zeta_inf) max(sigma_w, ||x0||_inf)``.
+    Both problems are solved over FIR responses of length ``L`` with ``V = 0``,
+    an inner approximation that converges as ``L`` grows.
+
+    Parameters
+    ----------
+    true_prob : ConstrainedLQR on the true system (A*, B*).
+    uncertainty : Uncertainty (eps_A_2, eps_B_2, eps_A_inf, eps_B_inf).
+    paper_l1 : bool  printed stacked L1 norm for ``zeta_inf`` and (4.2) (NOTES erratum 1).
+    phi_star : optional precomputed ``synthesize(true_prob, L)`` (reused across eps sweeps).
+    """
+    if not isinstance(true_prob, ConstrainedLQR):
+        raise TypeError(f"true_prob must be a ConstrainedLQR, got {type(true_prob).__name__}")
+    if not isinstance(uncertainty, Uncertainty):
+        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    star = phi_star if phi_star is not None else synthesize(true_prob, L)
+    L = star.L
+    unc = uncertainty
+    zeta_2 = hinf_norm(stack_taps(star.phi_x, star.phi_u, unc.eps_A_2, unc.eps_B_2))
+    zeta_inf = cons.l1_robustness(star.phi_x, star.phi_u, None, unc.eps_A_inf, unc.eps_B_inf,
+                                  paper_l1)
+    details = GapDetails(star.cost, math.inf, zeta_2, zeta_inf, math.inf, star)
+    if zeta_inf >= 0.5:
+        details.reason = f"zeta_inf = {zeta_inf:.3f} >= 1/2: the factor 2 zeta/(1 - 2 zeta) of (4.2) is undefined"
+        return details
+    setup = _Setup(true_prob, L, unc, 0.0, paper_l1, tail=False)
+    sigma = true_prob.sigma_w / (1 - zeta_inf)
+    m0 = max(true_prob.sigma_w, float(np.max(np.abs(true_prob.x0))))
+    c_tau = 2 * zeta_inf / (1 - 2 * zeta_inf) * m0
+    # A hair of slack on the levels that Phi* meets with equality (solver tolerance).
+    tau_level = zeta_inf * (1 + 1e-7) + 1e-12
+    h_level = np.sqrt(2) * zeta_2 * (1 + 1e-7) + 1e-12
+    setup.set_tau(tau_level, c_tau=c_tau, sigma=sigma)
+    P = setup.prog.par
+    P["s_lo"].value = P["s_hi"].value = 1.0
+    P["p1"].value, P["p0"].value = h_level, 0.0
+    try:
+        pt = solve_with_cuts(setup.prog, true_prob.system.A, true_prob.system.B,
+                             unc.eps_A_2, unc.eps_B_2, level=h_level,
+                             checks=setup.checks(tau_level, c_tau=c_tau, sigma=sigma))
+    except _Infeasible:
+        details.reason = "the doubly robust constraints of (4.2) cannot be met"
+        return details
+    phi_c = _result(setup, pt, tau_level, 0.0, 0.0, pt.n_solves)
+    details.phi_c, details.J_c = phi_c, pt.cost
+    # (4.2) is a restriction of Prop 2.1, so J_c >= J*; clip solver-level noise only.
+    gap = (pt.cost - star.cost) / star.cost
+    if gap < -1e-5:
+        raise InfeasibleError(f"(4.2) returned a cost below J* by {-gap:.2e}: solver inaccuracy",
+                              family="solver")
+    details.M = max(gap, 0.0)
+    return details
+
+
+def robustness_gap(true_prob, uncertainty, L=30, paper_l1=False):
+    """``M_zeta`` of (4.3); ``math.inf`` when (4.2) is infeasible. See
+    :func:`robustness_gap_details`."""
+    return robustness_gap_details(true_prob, uncertainty, L, paper_l1).M

@@ -1,0 +1,342 @@
+"""A finite-horizon robust warm-start controller (Section 6: "for larger initial
+conditions, the system is warm-started with a finite-time robust controller with
+horizon 20 to reduce the initial condition").
+
+The paper does not give its design; this one is built from the paper's tools and
+is sound for every true system with ``||A* - A_hat||_inf <= eps_A_inf`` and
+``||B* - B_hat||_inf <= eps_B_inf``.
+
+Design (time-varying finite-horizon SLS with an additive-disturbance tube)
+--------------------------------------------------------------------------
+The controller measures ``x_t`` and forms the *disturbance estimates*
+``w_hat_0 = x0`` and ``w_hat_t = x_t - A_hat x_{t-1} - B_hat u_{t-1}``
+``= w_{t-1} + Delta_A x_{t-1} + Delta_B u_{t-1}`` (t >= 1), and applies
+``u_t = sum_{s<=t} Phi_u[t, s] w_hat_s``. Then, on the *true* system,
+``x_t = sum_{s<=t} Phi_x[t, s] w_hat_s`` holds exactly whenever
+``Phi_x[t, t] = I`` and ``Phi_x[t+1, s] = A_hat Phi_x[t, s] + B_hat Phi_u[t, s]``
+(the finite-horizon form of the affine SLS constraint of Section 1.1).
+This is Appendix B's additive reduction ``w~ = w + Delta_A x + Delta_B u`` with
+the constant radii ``r_x, r_u`` replaced by a per-step bound ``beta_t >= ||w_hat_t||_inf``:
+
+* ``X_t = max_i |e_i Phi_x[t,0] x0| + sum_{s=1..t} beta_s ||e_i Phi_x[t,s]||_1`` bounds ``||x_t||_inf``
+  (and ``U_t`` likewise bounds ``||u_t||_inf``) whenever ``||w_hat_s|| <= beta_s`` for ``s <= t``;
+* the tube condition ``sigma_w + eps_A_inf X_{t-1} + eps_B_inf U_{t-1} <= beta_t`` then gives
+  ``||w_hat_t|| <= beta_t``: by induction on ``t`` (``w_hat_t`` depends only on earlier
+  ``w_hat``), every bound holds for every admissible disturbance and true system;
+* robust constraints, as in Proposition 2.1:
+  ``F_j Phi_x[t,0] x0 + sum_{s>=1} beta_s ||F_j Phi_x[t,s]||_1 <= b_j`` for the states
+  ``t = 1..H`` and inputs ``t = 0..H-1``, and the terminal condition ``X_H <= r_T``.
+
+For fixed ``beta`` all of this is convex (an SOCP with the LQR-type objective
+``sum_t |Q^1/2 x_bar_t|^2 + |R^1/2 u_bar_t|^2 + sigma_w^2 ||disturbance response||_F^2``).
+``beta`` starts at Appendix B's constant bound ``sigma_w + eps_A r_x + eps_B r_u``
+(valid because the constraints keep ``x in X``, ``u in U``) and is then replaced by
+the bound the current solution certifies; each iterate stays feasible for the
+next problem, so the tube shrinks monotonically (a fixed-point iteration). The
+terminal condition is enforced with a penalised slack until it can be met; the
+returned design has zero slack and is re-checked in numpy.
+
+Hand-over (Figure 1a)
+---------------------
+With ``r_T = sigma_w_eff`` of the learning controller (``sigma_w + sigma_eta
+(||B_hat||_inf + eps_B_inf)``), the L = 15 learning controller synthesised *at*
+``x0 = 0`` is safe from any ``||x_H||_inf <= r_T``: at ``x0 = 0`` its constraints at
+step ``k + 1`` dominate those at step ``k`` for a start ``x_H`` with
+``||x_H||_inf <= sigma_w_eff`` (the start acts as one more disturbance sample, and
+``max(sigma_w_eff, ||x_H||_inf)`` is unchanged). :func:`handover_radius` returns it
+and :class:`SwitchedController` runs warm start then learning controller.
+"""
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+
+from ._validate import as_positive_int, as_vector
+from .errors import InfeasibleError, SolverFailedError
+from .problem import ConstrainedLQR
+from .systems import Uncertainty
+
+MARGIN = 1e-6        # relative margin on every right-hand side (solver tolerance)
+SLACK_WEIGHT = 1e4
+
+
+@dataclass
+class WarmStartResult:
+    """A certified finite-horizon robust design.
+
+    phi_x : (H+1, H+1, n, n) blocks ``Phi_x[t, s]`` (zero for s > t).
+    phi_u : (H, H+1, d, n) blocks ``Phi_u[t, s]``.
+    beta : (H+1,) ``beta[t] >= ||w_hat_t||_inf`` (``beta[0] = ||x0||_inf``, exact).
+    x_bound : (H+1,) ``X_t``, certified bound on ``||x_t||_inf``.
+    u_bound : (H,) ``U_t``, certified bound on ``||u_t||_inf``.
+    terminal_radius : float, ``r_T``; ``x_bound[-1] <= r_T``.
+    iterations : int, tube iterations used.
+    """
+
+    problem: ConstrainedLQR
+    uncertainty: Uncertainty
+    H: int
+    phi_x: np.ndarray
+    phi_u: np.ndarray
+    beta: np.ndarray
+    x_bound: np.ndarray
+    u_bound: np.ndarray
+    terminal_radius: float
+    iterations: int
+
+    def controller(self):
+        """The disturbance-feedback controller (module docstring)."""
+        return WarmStartController(self.problem.system.A, self.problem.system.B,
+                                   self.phi_u)
+
+
+class WarmStartController:
+    """``u_t = sum_{s<=t} Phi_u[t, s] w_hat_s`` with ``w_hat`` from the nominal model.
+
+    Parameters
+    ----------
+    A_hat (n, n), B_hat (n, d) : the design model.
+    phi_u : (H, H+1, d, n) blocks.
+    """
+
+    def __init__(self, A_hat, B_hat, phi_u):
+        self.A, self.B, self.phi_u = np.asarray(A_hat), np.asarray(B_hat), np.asarray(phi_u)
+        self.H = self.phi_u.shape[0]
+        self.reset()
+
+    def reset(self):
+        self.t, self._w, self._prev = 0, [], None
+
+    def step(self, x):
+        """The input ``u_t`` for the measured state ``x_t`` (t < H)."""
+        if self.t >= self.H:
+            raise RuntimeError(f"the warm start has horizon H = {self.H}; hand over to the "
+                               "infinite-horizon controller (SwitchedController)")
+        x = np.asarray(x, dtype=float)
+        w = x if self.t == 0 else x - self.A @ self._prev[0] - self.B @ self._prev[1]
+        self._w.append(w)
+        u = sum(self.phi_u[self.t, s] @ self._w[s] for s in range(self.t + 1))
+        self._prev = (x, u)
+        self.t += 1
+        return u
+
+
+class SwitchedController:
+    """Warm start for ``H`` steps, then ``after`` (e.g. an SLSController) started afresh
+    from the state ``x_H`` (its ``x0``)."""
+
+    def __init__(self, warm, after):
+        self.warm, self.after = warm, after
+        self.reset()
+
+    def reset(self):
+        self.warm.reset()
+        self.after.reset()
+        self.t = 0
+
+    def step(self, x):
+        self.t += 1
+        if self.t <= self.warm.H:
+            return self.warm.step(x)
+        return self.after.step(x)
+
+
+def handover_radius(prob, uncertainty, sigma_eta):
+    """``sigma_w + sigma_eta (||B_hat||_inf + eps_B_inf)``: the learning controller designed at
+    ``x0 = 0`` is safe from every start with ``||x||_inf`` up to this (module docstring)."""
+    return prob.sigma_w + sigma_eta * (float(np.linalg.norm(prob.system.B, np.inf))
+                                       + uncertainty.eps_B_inf)
+
+
+class _Program:
+    """The convex program at fixed ``beta`` (compiled once per structure).
+
+    Column ``s`` of the response is a nominal trajectory: ``Xs = [Phi_x[s,s] ...
+    Phi_x[H,s]]`` (n, (H+1-s) n) with ``Phi_x[s,s] = I``, driven by ``Us = [Phi_u[s,s]
+    ... Phi_u[H-1,s]]`` (d, (H-s) n); column ``H`` is the identity alone.
+    """
+
+    def __init__(self, n, d, H, F_x, F_u, Q_half, R_half):
+        self.n, self.d, self.H = n, d, H
+        P = self.par = dict(
+            A=cp.Parameter((n, n)), B=cp.Parameter((n, d)),
+            Kx=cp.Parameter(((H + 1) * n, H + 1)), Ku=cp.Parameter((H * n, H)),
+            beta=cp.Parameter(H, nonneg=True), eA=cp.Parameter(nonneg=True),
+            eB=cp.Parameter(nonneg=True), sigma=cp.Parameter(nonneg=True),
+            sigma2=cp.Parameter(nonneg=True), r_T=cp.Parameter(nonneg=True),
+            b_x=cp.Parameter(F_x.shape[0]), b_u=cp.Parameter(F_u.shape[0]),
+        )
+        self.Xs = [cp.Variable((n, (H + 1 - s) * n)) for s in range(H)]
+        self.Us = [cp.Variable((d, (H - s) * n)) for s in range(H)]
+        cons = []
+
+        def l1_rows(G, T):
+            """(rows, T) with entry [j, t] >= ||row j of tap t of G||_1."""
+            S = cp.Variable(G.shape, nonneg=True)
+            cons.extend([S >= G, S >= -G])
+            return S @ np.kron(np.eye(T), np.ones((n, 1)))
+
+        xb = self.Xs[0] @ P["Kx"]            # (n, H+1): x_bar_t = Phi_x[t,0] x0
+        ub = self.Us[0] @ P["Ku"]            # (d, H)
+        fams = {"Fx": (F_x, F_x @ xb, True), "Ix": (np.eye(n), cp.abs(xb), True),
+                "Fu": (F_u, F_u @ ub, False), "Iu": (np.eye(d), cp.abs(ub), False)}
+        total = {k: v[1] for k, v in fams.items()}
+        cost = cp.sum_squares(Q_half @ xb) + cp.sum_squares(R_half @ ub)
+        for s in range(H):
+            Xs, Us = self.Xs[s], self.Us[s]
+            cons.append(Xs[:, :n] == np.eye(n))
+            cons.append(Xs[:, n:] == P["A"] @ Xs[:, :-n] + P["B"] @ Us)
+            if s == 0:
+                continue
+            cost = cost + P["sigma2"] * (cp.sum_squares(Q_half @ Xs) + cp.sum_squares(R_half @ Us))
+            for k, (F, _, on_x) in fams.items():
+                Y, T = (Xs, H + 1 - s) if on_x else (Us, H - s)
+                r = l1_rows(F @ Y, T)
+                total[k] = total[k] + P["beta"][s - 1] * cp.hstack([np.zeros((F.shape[0], s)), r])
+        for k in ("Fx", "Ix"):      # x_H also carries w_hat_H through Phi_x[H,H] = I
+            F = fams[k][0]
+            last = np.hstack([np.zeros((F.shape[0], H)), np.abs(F).sum(axis=1, keepdims=True)])
+            total[k] = total[k] + P["beta"][H - 1] * last
+        cons.append(total["Fx"][:, 1:] <= P["b_x"][:, None] @ np.ones((1, H)))
+        cons.append(total["Fu"] <= P["b_u"][:, None] @ np.ones((1, H)))
+        Xm, Um = cp.Variable(H + 1), cp.Variable(H)
+        cons.append(total["Ix"] <= np.ones((n, 1)) @ cp.reshape(Xm, (1, H + 1), order="F"))
+        cons.append(total["Iu"] <= np.ones((d, 1)) @ cp.reshape(Um, (1, H), order="F"))
+        cons.append(P["sigma"] + P["eA"] * Xm[:H] + P["eB"] * Um <= P["beta"])
+        self.z = cp.Variable(nonneg=True)
+        cons.append(Xm[H] <= P["r_T"] + self.z)
+        self.problem = cp.Problem(cp.Minimize(cost + SLACK_WEIGHT * self.z), cons)
+        assert self.problem.is_dcp(dpp=True), "warm-start program must be DPP"
+
+    def responses(self):
+        """``phi_u`` (H, H+1, d, n) blocks from the solution (``Phi_u[t, s] = 0`` for s > t)."""
+        n, d, H = self.n, self.d, self.H
+        phi_u = np.zeros((H, H + 1, d, n))
+        for s, Us in enumerate(self.Us):
+            phi_u[s:, s] = Us.value.reshape(d, H - s, n).transpose(1, 0, 2)
+        return phi_u
+
+
+_PROGRAMS = {}
+
+
+def _sqrt_psd(M):
+    lam, V = np.linalg.eigh(M)
+    return (V * np.sqrt(np.clip(lam, 0, None))) @ V.T
+
+
+def _bounds(phi_x, phi_u, x0, beta):
+    """numpy ``X_t`` (t = 0..H) and ``U_t`` (t = 0..H-1) for block arrays (module docstring)."""
+    def per_t(blocks):
+        a = np.abs(np.einsum("tsij,j->tsi", blocks[:, :1], x0))[:, 0]          # (T, rows)
+        s = np.einsum("tsij,s->ti", np.abs(blocks[:, 1:]), beta)              # (T, rows)
+        return (a + s).max(axis=1)
+    return per_t(phi_x), per_t(phi_u)
+
+
+def warm_start(prob, uncertainty, H=20, terminal_radius=None, max_iter=40, tol=1e-4):
+    """Design the finite-horizon robust warm-start controller (module docstring).
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR on the estimate ``(A_hat, B_hat)``, with the (large) ``x0``.
+    uncertainty : Uncertainty (the infinity-norm budgets are used).
+    H : int, horizon (the paper uses 20).
+    terminal_radius : float, ``r_T``; ``||x_H||_inf <= r_T`` is guaranteed.
+    max_iter, tol : tube iterations and the relative change that stops them.
+
+    Returns
+    -------
+    WarmStartResult
+    Raises
+    ------
+    InfeasibleError when no design with ``x_H`` in the terminal box exists for this tube.
+    """
+    if not isinstance(prob, ConstrainedLQR):
+        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
+    if not isinstance(uncertainty, Uncertainty):
+        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    H = as_positive_int(H, "H")
+    if terminal_radius is None or not terminal_radius > 0:
+        raise ValueError(f"terminal_radius must be a positive number, got {terminal_radius!r}")
+    n, d = prob.n, prob.d
+    A, B, x0 = prob.system.A, prob.system.B, as_vector(prob.x0, "x0", n)
+    eA, eB = uncertainty.eps_A_inf, uncertainty.eps_B_inf
+    Qh, Rh = _sqrt_psd(prob.Q), _sqrt_psd(prob.R)
+    key = (n, d, H, prob.X.F.tobytes(), prob.X.F.shape, prob.U.F.tobytes(), prob.U.F.shape,
+           Qh.tobytes(), Rh.tobytes())
+    if key not in _PROGRAMS:
+        _PROGRAMS[key] = _Program(n, d, H, prob.X.F, prob.U.F, Qh, Rh)
+    prog = _PROGRAMS[key]
+    P = prog.par
+    P["A"].value, P["B"].value = A, B
+    P["Kx"].value = np.kron(np.eye(H + 1), x0[:, None])
+    P["Ku"].value = np.kron(np.eye(H), x0[:, None])
+    P["eA"].value, P["eB"].value, P["sigma"].value = eA, eB, prob.sigma_w
+    P["sigma2"].value = prob.sigma_w ** 2
+    P["r_T"].value = terminal_radius * (1 - MARGIN)
+    P["b_x"].value = prob.X.b * (1 - MARGIN)
+    P["b_u"].value = prob.U.b * (1 - MARGIN)
+    r_x, r_u = prob.X.linf_radius(), prob.U.linf_radius()
+    beta = np.full(H, prob.sigma_w + eA * r_x + eB * r_u)      # Appendix B's constant bound
+    for it in range(1, max_iter + 1):
+        P["beta"].value = beta * (1 - MARGIN)
+        try:
+            prog.problem.solve(solver="CLARABEL")
+        except cp.error.SolverError:
+            prog.problem.solve(solver="SCS", eps_abs=1e-9, eps_rel=1e-9, max_iters=200000)
+        if prog.problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+            raise InfeasibleError(
+                f"warm start (horizon H = {H}): the robust state/input constraints cannot be met "
+                f"from x0 = {x0} with eps_inf = ({eA:g}, {eB:g}); reduce ||x0|| or eps, or raise H",
+                family="warm start: state/input polytope")
+        if prog.problem.status != cp.OPTIMAL:
+            raise SolverFailedError(f"warm start: solver status {prog.problem.status}")
+        phi_u = prog.responses()
+        phi_x = _exact_phi_x(A, B, phi_u, H)
+        X, U = _bounds(phi_x, phi_u, x0, beta)
+        new = np.maximum(prob.sigma_w + eA * X[:H] + eB * U, prob.sigma_w)
+        done = np.max((beta - new) / beta) < tol and prog.z.value < 1e-9
+        beta = np.minimum(beta, new)
+        if done:
+            break
+    res = WarmStartResult(prob, uncertainty, H, phi_x, phi_u, np.concatenate([[np.max(np.abs(x0))], beta]),
+                          *_bounds(phi_x, phi_u, x0, beta), terminal_radius, it)
+    problem = certify(res)
+    if problem:
+        raise InfeasibleError(
+            f"warm start (horizon H = {H}) from x0 = {x0}: {problem} after {it} tube iterations "
+            f"(eps_inf = {eA:g}); reduce ||x0|| or eps, raise H or the terminal radius",
+            family="warm start: terminal set")
+    return res
+
+
+def _exact_phi_x(A, B, phi_u, H):
+    """``Phi_x[t, s]`` from ``Phi_u`` by the recursion (module docstring), exactly."""
+    n, d = A.shape[0], B.shape[1]
+    phi_x = np.zeros((H + 1, H + 1, n, n))
+    for s in range(H + 1):
+        phi_x[s, s] = np.eye(n)
+        for t in range(s, H):
+            phi_x[t + 1, s] = A @ phi_x[t, s] + B @ phi_u[t, s]
+    return phi_x
+
+
+def certify(res):
+    """Re-check a design in numpy; returns ``""`` when every condition holds, else what fails."""
+    prob, unc, H = res.problem, res.uncertainty, res.H
+    x0, beta = prob.x0, res.beta[1:]
+    X, U = _bounds(res.phi_x, res.phi_u, x0, beta)
+    tube = prob.sigma_w + unc.eps_A_inf * X[:H] + unc.eps_B_inf * U
+    if np.any(tube > beta):
+        return f"tube condition fails by {np.max(tube - beta):.2e}"
+    for F, b, blocks, t0 in ((prob.X.F, prob.X.b, res.phi_x[1:], 1), (prob.U.F, prob.U.b, res.phi_u, 0)):
+        FB = np.einsum("jr,tsrc->tsjc", F, blocks)
+        val = (np.einsum("tjc,c->tj", FB[:, 0], x0)
+               + np.einsum("tsj,s->tj", np.abs(FB[:, 1:]).sum(axis=3), beta))
+        if np.any(val > b):
+            return f"robust polytope constraint fails by {np.max(val - b):.2e}"
+    if X[H] > res.terminal_radius:
+        return (f"the terminal bound ||x_H||_inf <= {X[H]:.3g} exceeds the terminal radius "
+                f"{res.terminal_radius:.3g}")
+    return ""

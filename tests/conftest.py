@@ -1,0 +1,24 @@
+"""Shared fixtures: the double integrator of Section 6 and a 3-state plant not in the paper."""
+import numpy as np
+import pytest
+
+import cslqr_lib as cl
+
+
+@pytest.fixture(scope="session")
+def di():
+    return cl.double_integrator()
+
+
+@pytest.fixture(scope="session")
+def di_prob(di):
+    return cl.ConstrainedLQR(system=di, Q=np.eye(2), R=np.eye(1), X=cl.Polytope.box(2, 8.0),
+                             U=cl.Polytope.box(1, 4.0), x0=np.zeros(2), sigma_w=0.1)
+
+
+@pytest.fixture(scope="session")
+def plant3():
+    """A lightly unstable 3-state, 2-input plant (not from the paper)."""
+    A = np.array([[1.01, 0.1, 0.0], [0.0, 0.98, 0.1], [0.05, 0.0, 0.95]])
+    B = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])
+    return cl.LinearSystem(A, B)
