@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import cvxpy as cp
 import numpy as np
 
-N_HINF_CUTS = 36   # more slots make Clarabel's KKT factor much denser (measured cliff near 48 at L = 30)
+N_HINF_CUTS = 36   # upper limit; see cut_slots()
 N_TAIL_CUTS = 8
 
 
@@ -61,6 +61,15 @@ class Program:
     n_cuts: int = 0
     tail_cuts: np.ndarray = field(default=None)
     n_tail_cuts: int = 0
+
+
+def cut_slots(n, d, L):
+    """Number of H-infinity cut slots for this size. Cut rows are dense in all
+    ``(n + d) n L`` tap entries and past a size-dependent count Clarabel's KKT
+    factor turns dense (measured: DI at L = 30, 24 slots 0.08 s vs 48 slots 0.44 s
+    per solve; a 3-state plant at L = 15, 12 slots 0.14 s vs 36 slots 1.6 s)."""
+    size = (n + d) * n * L
+    return 36 if size <= 100 else 24 if size <= 200 else 12
 
 
 def _block_sums(L, n):
@@ -123,8 +132,8 @@ def build(st: Structure, F_x: np.ndarray, F_u: np.ndarray) -> Program:
             eBi=cp.Parameter(nonneg=True, name="eps_B_inf"),
             tau=cp.Parameter(nonneg=True, name="tau"),
             p1=cp.Parameter(nonneg=True), p0=cp.Parameter(nonneg=True),
-            Kx=cp.Parameter((N_HINF_CUTS, n * L * n), name="hinf_cuts_x"),
-            Ku=cp.Parameter((N_HINF_CUTS, d * L * n), name="hinf_cuts_u"),
+            Kx=cp.Parameter((cut_slots(n, d, L), n * L * n), name="hinf_cuts_x"),
+            Ku=cp.Parameter((cut_slots(n, d, L), d * L * n), name="hinf_cuts_u"),
         )
         h = cp.Variable(nonneg=True, name="h")
         Ax = cp.Variable((n, L * n), nonneg=True)
@@ -154,9 +163,10 @@ def build(st: Structure, F_x: np.ndarray, F_u: np.ndarray) -> Program:
     assert prob.is_dcp(dpp=True), "synthesis program must be DPP"
     prog = Program(st, prob, var, P)
     if st.robust:
-        prog.cuts_x = np.zeros((N_HINF_CUTS, n * L * n))
-        prog.cuts_u = np.zeros((N_HINF_CUTS, d * L * n))
-        prog.cut_age = np.full(N_HINF_CUTS, -1)
+        k = cut_slots(n, d, L)
+        prog.cuts_x = np.zeros((k, n * L * n))
+        prog.cuts_u = np.zeros((k, d * L * n))
+        prog.cut_age = np.full(k, -1)
         P["Kx"].value, P["Ku"].value = prog.cuts_x.copy(), prog.cuts_u.copy()
         if st.tail:
             prog.tail_cuts = np.zeros((N_TAIL_CUTS, n * n))

@@ -14,7 +14,7 @@ import numpy as np
 from . import constraints as cons
 from .errors import SolverFailedError
 from .norms import hinf_bounds, sigma_on_grid, stack_taps
-from .program import N_HINF_CUTS, N_TAIL_CUTS
+from .program import N_TAIL_CUTS
 
 SOLVER_CHAIN = (
     ("CLARABEL", {}),
@@ -103,8 +103,9 @@ def _vec_blockrow(C):
 
 
 def _add_hinf_cut(prog, cx, cu, round_):
-    i = prog.n_cuts if prog.n_cuts < N_HINF_CUTS else int(np.argmin(prog.cut_age))
-    prog.n_cuts = min(prog.n_cuts + 1, N_HINF_CUTS)
+    slots = prog.cuts_x.shape[0]
+    i = prog.n_cuts if prog.n_cuts < slots else int(np.argmin(prog.cut_age))
+    prog.n_cuts = min(prog.n_cuts + 1, slots)
     prog.cuts_x[i], prog.cuts_u[i], prog.cut_age[i] = cx, cu, round_
 
 

@@ -16,7 +16,7 @@ from .systems import Uncertainty
 
 S_MAX = 1e6            # free gamma: s = 1/(1-gamma) <= S_MAX, i.e. gamma <= 1 - 1e-6
 TAU_GRID = (0.01, 0.05, 0.13, 0.27, 0.45, 0.65, 0.85)   # fractions of [tau_min, 1)
-SEARCH = dict(rtol=1e-3, max_rounds=10, accept_best=True)   # loose solves while searching tau
+SEARCH = dict(rtol=1e-3, max_rounds=6, accept_best=True)   # loose solves while searching tau
 GOLDEN = (math.sqrt(5) - 1) / 2
 
 
@@ -267,12 +267,14 @@ def _optimise_tau(setup, gamma, sigma_eta, solver):
     t_best = min(evals, key=evals.get)
     # Tight solve at the chosen tau. Kelley's method can crawl on the last digits: the best
     # certified point is kept (always feasible) and the remaining gap reported in info.
-    pt = setup.solve(t_best, gamma, solver, max_rounds=40, accept_best=True)
+    pt = setup.solve(t_best, gamma, solver, max_rounds=40, accept_best=True) if gamma is None \
+        else _fixed_gamma(setup, t_best, gamma, solver)
     n_solves[0] += pt.n_solves
     res = _result(setup, pt, t_best, gamma, sigma_eta, n_solves[0])
     res.info["tau_evaluations"] = sorted(evals.items())
     res.info["tau_min"] = tau_min
     res.info["relative_gap"] = res.bound / pt.lower - 1 if pt.lower > 0 else math.nan
+    res.info["hinf_method"] = getattr(pt, "method", "cuts")
     return res
 
 

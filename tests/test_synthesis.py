@@ -149,7 +149,7 @@ def test_theorem_3_1_on_sampled_true_systems(plant_name, request):
     x0 = np.full(n, 0.5) * (1 if plant_name == "di" else 0.6)
     prob = cl.ConstrainedLQR(system=est, Q=np.eye(n), R=np.eye(d), X=cl.Polytope.box(n, 6.0),
                              U=cl.Polytope.box(d, 3.0), x0=x0, sigma_w=0.1)
-    res = cl.synthesize(prob, L=15, uncertainty=unc)
+    res = cl.synthesize(prob, L=15 if plant_name == "di" else 10, uncertainty=unc)
     ctrl = res.controller()
     worst_margin = -np.inf
     for _ in range(12 if plant_name == "di" else 8):
