@@ -17,8 +17,9 @@ Fixed gamma: ``s_lo = s_hi = 1/(1-gamma)``, ``p1 = gamma, p0 = 0``. Free gamma:
 ``s_lo = 1``, ``p1 = p0 = 1`` (the constraint reads ``... <= s - 1 = gamma s``).
 
 The H-infinity norm enters through linear cuts ``Re(u^H G(e^{jw}) v) <= h``
-held in a fixed number of Parameter slots (unused slots are zero), so adding a
-cut never recompiles; :mod:`cslqr_lib.synthesis` adds cuts until the certified
+held in a fixed number of Parameter slots (unused slots are zero), written on
+``Y_u`` and ``s`` only (``Y_x`` is an affine function of them), so adding a
+cut never recompiles and the cut rows stay short; :mod:`cslqr_lib.synthesis` adds cuts until the certified
 norm of the solution meets the constraint. ``||W||_2`` is handled the same way.
 
 Layout: ``Y_x`` is the block row ``[Phi_x(1) ... Phi_x(L)]`` of shape (n, L n),
@@ -29,7 +30,7 @@ from dataclasses import dataclass, field
 import cvxpy as cp
 import numpy as np
 
-N_HINF_CUTS = 36   # upper limit; see cut_slots()
+N_HINF_CUTS = 48
 N_TAIL_CUTS = 8
 
 
@@ -55,8 +56,7 @@ class Program:
     problem: cp.Problem
     var: dict
     par: dict
-    cuts_x: np.ndarray = field(default=None)   # raw H-inf cut coefficients per slot
-    cuts_u: np.ndarray = field(default=None)
+    cuts_x: np.ndarray = field(default=None)   # raw H-inf cut taps per slot (k, L, n + d, n)
     cut_age: np.ndarray = field(default=None)  # round a slot was last active
     n_cuts: int = 0
     tail_cuts: np.ndarray = field(default=None)
@@ -64,12 +64,12 @@ class Program:
 
 
 def cut_slots(n, d, L):
-    """Number of H-infinity cut slots for this size. Cut rows are dense in all
-    ``(n + d) n L`` tap entries and past a size-dependent count Clarabel's KKT
-    factor turns dense (measured: DI at L = 30, 24 slots 0.08 s vs 48 slots 0.44 s
-    per solve; a 3-state plant at L = 15, 12 slots 0.14 s vs 36 slots 1.6 s)."""
-    size = (n + d) * n * L
-    return 36 if size <= 100 else 24 if size <= 200 else 12
+    """Number of H-infinity cut slots. Each cut is written on ``Y_u`` and ``s`` only
+    (``Y_x`` eliminated through the dynamics, see :func:`cslqr_lib.solve.set_cut_values`):
+    cuts dense in all ``(n + d) n L`` tap entries made Clarabel's KKT factor dense
+    (measured for a 3-state plant at L = 15: 36 dense slots 1.6 s per solve; on
+    ``Y_u`` only, 64 slots 0.19 s)."""
+    return N_HINF_CUTS
 
 
 def _block_sums(L, n):
@@ -132,15 +132,15 @@ def build(st: Structure, F_x: np.ndarray, F_u: np.ndarray) -> Program:
             eBi=cp.Parameter(nonneg=True, name="eps_B_inf"),
             tau=cp.Parameter(nonneg=True, name="tau"),
             p1=cp.Parameter(nonneg=True), p0=cp.Parameter(nonneg=True),
-            Kx=cp.Parameter((cut_slots(n, d, L), n * L * n), name="hinf_cuts_x"),
             Ku=cp.Parameter((cut_slots(n, d, L), d * L * n), name="hinf_cuts_u"),
+            Ks=cp.Parameter(cut_slots(n, d, L), name="hinf_cuts_s"),
         )
         h = cp.Variable(nonneg=True, name="h")
         Ax = cp.Variable((n, L * n), nonneg=True)
         Au = cp.Variable((d, L * n), nonneg=True)
         cons += [Ax >= Yx, Ax >= -Yx, Au >= Yu, Au >= -Yu]
         rows_x, rows_u = cp.sum(Ax, axis=1), cp.sum(Au, axis=1)
-        cons.append(P["Kx"] @ cp.vec(Yx, order="F") + P["Ku"] @ cp.vec(Yu, order="F") <= h)
+        cons.append(P["Ku"] @ cp.vec(Yu, order="F") + P["Ks"] * s <= h)
         if st.tail:
             P["Kw"] = cp.Parameter((N_TAIL_CUTS, n * n), name="tail_cuts")
             nu = cp.Variable(nonneg=True, name="nu")
@@ -164,10 +164,9 @@ def build(st: Structure, F_x: np.ndarray, F_u: np.ndarray) -> Program:
     prog = Program(st, prob, var, P)
     if st.robust:
         k = cut_slots(n, d, L)
-        prog.cuts_x = np.zeros((k, n * L * n))
-        prog.cuts_u = np.zeros((k, d * L * n))
+        prog.cuts_x = np.zeros((k, L, n + d, n))     # raw cut taps C_t on [Phi_x(t); Phi_u(t)]
         prog.cut_age = np.full(k, -1)
-        P["Kx"].value, P["Ku"].value = prog.cuts_x.copy(), prog.cuts_u.copy()
+        P["Ku"].value, P["Ks"].value = np.zeros((k, d * L * n)), np.zeros(k)
         if st.tail:
             prog.tail_cuts = np.zeros((N_TAIL_CUTS, n * n))
             P["Kw"].value = prog.tail_cuts.copy()

@@ -84,29 +84,28 @@ def responses_from(prog, A, B):
 
 
 def _cut_from(taps_x, taps_u, omega):
-    """Raw coefficients of ``Re(u^H G(e^{jw}) v) <= h`` for the top singular pair at ``omega``."""
+    """Raw taps ``C_t = Re(conj(u) v^T e^{-j w t})`` (L, n + d, n) of the cut
+    ``Re(u^H G(e^{jw}) v) = sum_t <C_t, G_t> <= h`` for the top singular pair at ``omega``."""
     L = taps_x.shape[0]
-    G = np.einsum("k,kpm->pm", np.exp(-1j * omega * np.arange(1, L + 1)),
-                  np.concatenate([taps_x, taps_u], axis=1))
+    E = np.exp(-1j * omega * np.arange(1, L + 1))
+    G = np.einsum("k,kpm->pm", E, np.concatenate([taps_x, taps_u], axis=1))
     U, _, Vh = np.linalg.svd(G)
     u, v = U[:, 0], Vh[0].conj()
-    E = np.exp(-1j * omega * np.arange(1, L + 1))
-    C = np.real(E[:, None, None] * np.conj(u)[None, :, None] * v[None, None, :])  # (L, p, m)
-    n = taps_x.shape[1]
-    return _vec_blockrow(C[:, :n]), _vec_blockrow(C[:, n:])
+    return np.real(E[:, None, None] * np.conj(u)[None, :, None] * v[None, None, :])
 
 
 def _vec_blockrow(C):
-    """(L, r, n) taps -> cp.vec(order='F') of the block row [C(1) ... C(L)] (r, L n)."""
-    L, r, n = C.shape
-    return C.transpose(1, 0, 2).reshape(r, L * n).ravel(order="F")
+    """(..., L, r, n) taps -> cp.vec(order='F') of the block row [C(1) ... C(L)] (r, L n)."""
+    L, r, n = C.shape[-3:]
+    return np.swapaxes(C, -3, -2).reshape(C.shape[:-3] + (r, L * n)).swapaxes(-1, -2).reshape(
+        C.shape[:-3] + (L * n * r,))
 
 
-def _add_hinf_cut(prog, cx, cu, round_):
+def _add_hinf_cut(prog, C, round_):
     slots = prog.cuts_x.shape[0]
     i = prog.n_cuts if prog.n_cuts < slots else int(np.argmin(prog.cut_age))
     prog.n_cuts = min(prog.n_cuts + 1, slots)
-    prog.cuts_x[i], prog.cuts_u[i], prog.cut_age[i] = cx, cu, round_
+    prog.cuts_x[i], prog.cut_age[i] = C, round_
 
 
 def _add_tail_cut(prog, V):
@@ -117,11 +116,28 @@ def _add_tail_cut(prog, V):
 
 
 def set_cut_values(prog, eA2, eB2):
-    """Copy the raw cuts into the Parameters, scaled by the current eps."""
+    """Write the raw cuts into the Parameters for the current eps, A and B.
+
+    A cut ``eA2 sum_t <Cx_t, Y_x(t)> + eB2 sum_t <Cu_t, Y_u(t)>`` becomes a row on
+    ``Y_u`` and ``s`` through ``Y_x(t) = s A^{t-1} + sum_{r<t} A^{t-1-r} B Y_u(r)``:
+    with ``E(L) = Cx_L``, ``E(t) = Cx_t + A^T E(t+1)``, the coefficient of ``Y_u(r)``
+    is ``eA2 B^T E(r+1) + eB2 Cu_r`` and that of ``s`` is ``eA2 trace E(1)``.
+    """
     if not prog.structure.robust:
         return
-    prog.par["Kx"].value = eA2 * prog.cuts_x
-    prog.par["Ku"].value = eB2 * prog.cuts_u
+    n = prog.structure.n
+    A, B = prog.par["A"].value, prog.par["B"].value
+    Cx, Cu = prog.cuts_x[:, :, :n], prog.cuts_x[:, :, n:]
+    L = Cx.shape[1]
+    E = np.empty_like(Cx)
+    E[:, -1] = Cx[:, -1]
+    for t in range(L - 2, -1, -1):
+        E[:, t] = Cx[:, t] + np.einsum("ji,kjc->kic", A, E[:, t + 1])
+    coef_u = eB2 * Cu.copy()
+    coef_u[:, :-1] += eA2 * np.einsum("ji,kjc->kic", B, E[:, 1:].reshape(-1, n, n)).reshape(
+        coef_u[:, :-1].shape)
+    prog.par["Ku"].value = _vec_blockrow(coef_u)
+    prog.par["Ks"].value = eA2 * np.trace(E[:, 0], axis1=1, axis2=2)
     if prog.structure.tail:
         prog.par["Kw"].value = prog.tail_cuts.copy()
 
@@ -194,14 +210,13 @@ def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-
                 return Point(phi_x, phi_u, V, cost, float(gamma), float(hinf),
                              relaxed, n_solves)
             # Activity bookkeeping, then new cuts at the worst frequencies.
-            vecx = prog.var["Y_x"].value.ravel(order="F")
             vecu = prog.var["Y_u"].value.ravel(order="F")
             hval = float(prog.var["h"].value)
-            slack = hval - (eA2 * prog.cuts_x @ vecx + eB2 * prog.cuts_u @ vecu)
+            slack = hval - (prog.par["Ku"].value @ vecu + prog.par["Ks"].value * s)
             prog.cut_age[(slack <= 1e-7 * max(1.0, hval)) & (prog.cut_age >= 0)] = round_
             if np.sqrt(2) * hinf > (1 + rtol / 10) * np.sqrt(2) * hval / s:
                 for w in _worst_frequencies(G):
-                    _add_hinf_cut(prog, *_cut_from(phi_x, phi_u, w), round_ + 1)
+                    _add_hinf_cut(prog, _cut_from(phi_x, phi_u, w), round_ + 1)
             if st.tail and vnorm > (1 + rtol / 10) * float(prog.var["nu"].value) / s:
                 _add_tail_cut(prog, V)
             if level is not None and has_p1:
