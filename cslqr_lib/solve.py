@@ -83,15 +83,22 @@ def responses_from(prog, A, B):
     return phi_x, phi_u, V, s
 
 
-def _cut_from(taps_x, taps_u, omega):
-    """Raw taps ``C_t = Re(conj(u) v^T e^{-j w t})`` (L, n + d, n) of the cut
-    ``Re(u^H G(e^{jw}) v) = sum_t <C_t, G_t> <= h`` for the top singular pair at ``omega``."""
-    L = taps_x.shape[0]
+def _cuts_at(G, omega, close=0.9):
+    """Raw cut taps ``C_t = Re(conj(u) v^T e^{-j w t})`` (L, p, m), one per singular pair
+    ``(u, v)`` of ``G(e^{jw})`` within ``close`` of the largest: each cut
+    ``sum_t <C_t, G_t> = Re(u^H G(e^{jw}) v) <= h`` is valid because
+    ``Re(u^H M v) <= sigma_max(M)`` for unit ``u``, ``v``.
+
+    G : (L, p, m) taps of ``[eA2 Phi_x; eB2 Phi_u]`` (already scaled by eps).
+    """
+    L = G.shape[0]
     E = np.exp(-1j * omega * np.arange(1, L + 1))
-    G = np.einsum("k,kpm->pm", E, np.concatenate([taps_x, taps_u], axis=1))
-    U, _, Vh = np.linalg.svd(G)
-    u, v = U[:, 0], Vh[0].conj()
-    return np.real(E[:, None, None] * np.conj(u)[None, :, None] * v[None, None, :])
+    U, sv, Vh = np.linalg.svd(np.einsum("k,kpm->pm", E, G))
+    cuts = []
+    for i in np.flatnonzero(sv >= close * sv[0]):
+        u, v = U[:, i], Vh[i].conj()
+        cuts.append(np.real(E[:, None, None] * np.conj(u)[None, :, None] * v[None, None, :]))
+    return cuts
 
 
 def _vec_blockrow(C):
@@ -142,11 +149,13 @@ def set_cut_values(prog, eA2, eB2):
         prog.par["Kw"].value = prog.tail_cuts.copy()
 
 
-def _worst_frequencies(taps, k=6):
-    """Up to ``k`` local maxima of sigma_max on a grid, largest first."""
+def _worst_frequencies(taps, k=6, floor=0.0):
+    """Up to ``k`` local maxima of sigma_max above ``floor`` on a grid, largest first."""
     om, sig = sigma_on_grid(taps, max(129, 8 * taps.shape[0] + 1))
     ext = np.concatenate([[-np.inf], sig, [-np.inf]])
-    peaks = np.where((ext[1:-1] >= ext[:-2]) & (ext[1:-1] >= ext[2:]))[0]
+    peaks = np.where((ext[1:-1] >= ext[:-2]) & (ext[1:-1] >= ext[2:]) & (sig > floor))[0]
+    if peaks.size == 0:
+        peaks = np.array([int(np.argmax(sig))])
     peaks = peaks[np.argsort(-sig[peaks])][:k]
     return om[peaks]
 
@@ -215,8 +224,9 @@ def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-
             slack = hval - (prog.par["Ku"].value @ vecu + prog.par["Ks"].value * s)
             prog.cut_age[(slack <= 1e-7 * max(1.0, hval)) & (prog.cut_age >= 0)] = round_
             if np.sqrt(2) * hinf > (1 + rtol / 10) * np.sqrt(2) * hval / s:
-                for w in _worst_frequencies(G):
-                    _add_hinf_cut(prog, _cut_from(phi_x, phi_u, w), round_ + 1)
+                for w in _worst_frequencies(G, floor=hval / s):
+                    for C in _cuts_at(G, w):
+                        _add_hinf_cut(prog, C, round_ + 1)
             if st.tail and vnorm > (1 + rtol / 10) * float(prog.var["nu"].value) / s:
                 _add_tail_cut(prog, V)
             if level is not None and has_p1:
