@@ -160,3 +160,17 @@ def test_theorem_3_1_on_sampled_true_systems(plant_name, request):
         vu = max_violation(prob.U.F, prob.U.b, pu, x0, prob.sigma_w, 0.0, 0)
         worst_margin = max(worst_margin, vx, vu)
     assert worst_margin <= 0.0
+
+
+def test_cuts_with_unequal_eps_match_lmi(di_prob):
+    """Cut rows are mapped onto Y_u and s through the dynamics; unequal eps exercise it."""
+    from cslqr_lib.lmi import synthesize_lmi
+    unc = cl.Uncertainty(eps_A_2=0.03, eps_B_2=0.01, eps_A_inf=0.02, eps_B_inf=0.01)
+    prob = di_prob.replace(x0=np.array([-0.5, 0.25]))
+    exact, *_ = synthesize_lmi(prob, 10, unc, 0.5, 0.5)
+    ours = cl.synthesize(prob, L=10, uncertainty=unc, gamma=0.5, tau=0.5)
+    assert exact * (1 - 1e-6) <= ours.cost <= exact * (1 + 1e-3)
+    J, px, pu, V = synthesize_lmi(prob, 10, unc, None, 0.5)          # homogenised LMI, gamma free
+    g = np.sqrt(2) * cl.hinf_norm(np.concatenate([0.03 * px, 0.01 * pu], axis=1)) + np.linalg.norm(V, 2)
+    free = cl.synthesize(prob, L=10, uncertainty=unc, tau=0.5)
+    assert free.bound == pytest.approx(J / (1 - g), rel=1e-3)
