@@ -24,6 +24,11 @@ def worst_case_values(F, taps, x0, sigma_w, c_tau=0.0, start_k=1):
     (Proposition 2.1) plus the tightening ``c_tau ||F_j Phi[k+1:1]||_1`` of
     (3.2) with ``c_tau = tau/(1-tau) max(sigma_w, ||x0||_inf)``; for ``k >= L``
     this is (3.5). Returns (L - start_k + 1, m): row ``i`` is ``k = start_k + i``.
+
+    Parameters
+    ----------
+    F : (m, n_out) rows of the polytope;  taps : (L, n_out, n) responses (Phi_x or Phi_u).
+    x0 : (n,);  sigma_w : float;  c_tau : float;  start_k : 1 for states, 0 for inputs.
     """
     taps = np.asarray(taps, dtype=float)
     L = taps.shape[0]
@@ -55,6 +60,12 @@ def l1_robustness(phi_x, phi_u, V, eps_A_inf, eps_B_inf, paper_l1=False):
     Sound (default, NOTES erratum 1): ``eA ||Phi_x||_L1 + eB ||Phi_u||_L1 + ||V||_inf``,
     a valid bound on ``||Delta_hat||_L1``. Printed (``paper_l1=True``, eq. 3.3):
     ``||[eA Phi_x; eB Phi_u]||_L1 + ||V||_inf``, which can be smaller by up to 2x.
+
+    Parameters
+    ----------
+    phi_x : (L, n, n) taps;  phi_u : (L, d, n) taps;  V : (n, n) or None.
+    eps_A_inf, eps_B_inf : float
+    paper_l1 : bool
     """
     rx = np.abs(phi_x).sum(axis=(0, 2)).max()
     ru = np.abs(phi_u).sum(axis=(0, 2)).max()

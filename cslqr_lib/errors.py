@@ -11,8 +11,10 @@ solve.
 class InfeasibleError(ValueError):
     """A synthesis problem has no solution.
 
-    Attributes
+    Parameters
     ----------
+    message : str
+        What failed and what to change.
     family : str
         Which constraint family could not be met, e.g. ``"L1 robustness
         (tau)"``, ``"state polytope G_x^tau"``, ``"H-infinity (gamma)"``.

@@ -98,6 +98,15 @@ def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_sta
 
 
 def robustness_gap(true_prob, uncertainty, L=30, paper_l1=False):
-    """``M_zeta`` of (4.3); ``math.inf`` when (4.2) is infeasible. See
-    :func:`robustness_gap_details`."""
+    """``M_zeta`` of (4.3); ``math.inf`` when (4.2) is infeasible.
+
+    Parameters
+    ----------
+    true_prob : ConstrainedLQR on the true system.
+    uncertainty : Uncertainty
+    L : int   FIR length of Prop 2.1 and (4.2).
+    paper_l1 : bool   printed L1 norm for ``zeta_inf`` (NOTES erratum 1).
+
+    See :func:`robustness_gap_details` for everything behind the number.
+    """
     return robustness_gap_details(true_prob, uncertainty, L, paper_l1).M

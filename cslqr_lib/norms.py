@@ -10,14 +10,24 @@ from ._validate import as_taps
 
 
 def h2_norm(taps):
-    """``||G||_H2 = sqrt(sum_k ||G_k||_F^2)`` (Section 1.2). Exact."""
+    """``||G||_H2 = sqrt(sum_k ||G_k||_F^2)`` (Section 1.2). Exact.
+
+    Parameters
+    ----------
+    taps : array (L, p, m), ``taps[k-1] = G_k``.
+    """
     taps = as_taps(taps)
     return float(np.sqrt(np.sum(taps ** 2)))
 
 
 def l1_norm(taps):
     """``||G||_L1``: the l_inf -> l_inf gain, i.e. the largest row sum of
-    ``|[G_L ... G_1]|`` (eq. 3.3 for FIR maps). Exact."""
+    ``|[G_L ... G_1]|`` (eq. 3.3 for FIR maps). Exact.
+
+    Parameters
+    ----------
+    taps : array (L, p, m), ``taps[k-1] = G_k``.
+    """
     taps = as_taps(taps)
     return float(np.max(np.abs(taps).sum(axis=(0, 2))))
 
@@ -54,6 +64,13 @@ def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
     with constant ``sum_k k ||G_k||_2``, so a cell of radius ``r`` around a
     sample ``sigma`` cannot exceed ``sigma + Lip r``. Cells that could still beat
     the best sample by more than ``rtol`` are split in eight until none is left.
+
+    Parameters
+    ----------
+    taps : array (L, p, m), ``taps[k-1] = G_k``.
+    rtol : float   target relative width of the bracket.
+    n_grid : int or None   initial FFT grid on ``[0, pi]`` (default ``max(257, 16 L + 1)``).
+    max_iter : int   refinement rounds before returning the (looser) honest bracket.
 
     Returns
     -------
@@ -94,6 +111,11 @@ def hinf_norm(taps, rtol=1e-4):
 
     ``||G||_Hinf = sup_w sigma_max(G(e^{jw}))`` (Section 1.2). A frequency grid
     alone gives only a lower bound; see :func:`hinf_bounds` for the certificate.
+
+    Parameters
+    ----------
+    taps : array (L, p, m), ``taps[k-1] = G_k``.
+    rtol : float
     """
     return hinf_bounds(taps, rtol=rtol)[1]
 

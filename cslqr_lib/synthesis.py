@@ -34,7 +34,13 @@ class SynthesisResult:
     cost : J on the design model, the H2 norm (not squared) of ``[Q^1/2 Phi_x; R^1/2 Phi_u]``.
     bound : ``cost / (1 - gamma)``, the objective of (3.2), a bound on the true cost (2.4).
     l1 : the L1 robustness term actually achieved (<= tau).
+    uncertainty : the Uncertainty designed against (None for the nominal problem).
+    sigma_eta : excitation of the learning controller (Section 5), 0 otherwise.
+    paper_l1 : whether the printed L1 bound was used (NOTES erratum 1).
     n_solves : conic solves used.
+    sigma_w_eff : the disturbance bound used, ``sigma_w + sigma_eta (||B_hat||_inf + eps_B_inf)``.
+    lower : a lower bound on the optimum at the chosen tau (cutting-plane relaxation).
+    info : diagnostics (tau evaluations, tau_min, relative_gap, hinf_method).
     """
 
     problem: ConstrainedLQR
@@ -296,7 +302,15 @@ _TAU_PROGRAMS = {}
 def smallest_tau(prob, uncertainty, L, paper_l1=False):
     """The smallest value of the L1 term of (3.6) over all FIR responses of length ``L``
     (dynamics (3.4) only, no other constraint): (3.6) needs ``tau`` above it, so
-    ``smallest_tau >= 1`` proves (3.6) infeasible whatever the polytopes are."""
+    ``smallest_tau >= 1`` proves (3.6) infeasible whatever the polytopes are.
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR   (only its system is used).
+    uncertainty : Uncertainty
+    L : int
+    paper_l1 : bool   printed stacked bound instead of the sound sum.
+    """
     import cvxpy as cp
     n, d = prob.n, prob.d
     key = (n, d, L, paper_l1)

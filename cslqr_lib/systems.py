@@ -56,7 +56,15 @@ def double_integrator(dt=0.1):
 @dataclass(frozen=True)
 class Uncertainty:
     """Error budget ``||A* - A_hat||_p <= eps_A_p``, ``||B* - B_hat||_p <= eps_B_p``
-    for ``p = 2`` (spectral) and ``p = inf`` (max row sum), Section 1."""
+    for ``p = 2`` (spectral) and ``p = inf`` (max row sum), Section 1.
+
+    Parameters
+    ----------
+    eps_A_2, eps_B_2 : float >= 0
+        Spectral-norm budgets (the H-infinity constraint of (3.2)).
+    eps_A_inf, eps_B_inf : float >= 0
+        Max-row-sum budgets (the L1 constraint of (3.2) and the tightening).
+    """
 
     eps_A_2: float
     eps_B_2: float
@@ -92,14 +100,30 @@ def perturb(system, uncertainty, rng=None):
     """A random estimate ``(A_hat, B_hat)`` whose errors meet ``uncertainty``.
 
     ``A_hat = A - Delta_A`` with ``Delta_A`` uniform entries scaled to the
-    boundary of the budget (same for B). Returns a :class:`LinearSystem`.
+    boundary of the budget (same for B), as in Section 6's initial estimate.
+
+    Parameters
+    ----------
+    system : LinearSystem   the true system.
+    uncertainty : Uncertainty
+    rng : numpy Generator, seed or None
+    Returns
+    -------
+    LinearSystem
     """
     return _shift(system, uncertainty, rng, sign=-1.0)
 
 
 def sample_in_uncertainty(system, uncertainty, rng=None):
     """A random system ``(A + Delta_A, B + Delta_B)`` on the boundary of the
-    uncertainty set around ``system`` (used to test Theorem 3.1)."""
+    uncertainty set around ``system`` (used to test Theorem 3.1).
+
+    Parameters
+    ----------
+    system : LinearSystem   the estimate at the centre of the set.
+    uncertainty : Uncertainty
+    rng : numpy Generator, seed or None
+    """
     return _shift(system, uncertainty, rng, sign=1.0)
 
 
