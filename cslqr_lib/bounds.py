@@ -104,13 +104,20 @@ def theorem_4_1(details, uncertainty, K_star_hinf=None, phi_x_star_hinf=None, fo
     return _finish(value, failed, terms)
 
 
-def star_norms(details):
+def star_norms(star):
     """``||Phi*_x||_Hinf``, ``||Phi*_u||_Hinf``, ``||K*||_Hinf``, ``||K*||_L1``,
     ``||Phi*_x||_L1`` and ``||[Phi*_x; Phi*_u]||`` (H-inf, L1) of the true optimum
-    ``details.phi_star`` (Theorem 4.1, Theorem A.5, Corollary 5.2). Certified upper bounds."""
+    (Theorem 4.1, Theorem A.5, Corollary 5.2). Certified upper bounds.
+
+    Parameters
+    ----------
+    star : SynthesisResult of Proposition 2.1 on the true system, or a GapDetails (its ``phi_star``)
+    """
     from .closed_loop import controller_norms
     from .norms import l1_norm, stack_taps
-    s = details.phi_star
+    s = star.phi_star if isinstance(star, GapDetails) else star
+    if not hasattr(s, "phi_x") or not hasattr(s, "controller"):
+        raise TypeError(f"star must be a SynthesisResult or GapDetails, got {type(star).__name__}")
     n, d = s.phi_x.shape[1], s.phi_u.shape[1]
     K_hinf, K_l1 = controller_norms(s.controller(), n, d)
     stack = stack_taps(s.phi_x, s.phi_u)
@@ -262,24 +269,52 @@ def fir_length_condition(constants, zeta_2, zeta_inf):
     return math.log(constants.C * need) / math.log(1 / constants.rho) - 1
 
 
-def theorem_a_5(details_fir, uncertainty, L, constants=None, phi_x_star_hinf=None,
-                phi_u_star_hinf=None, form="printed", printed=False):
-    """Right-hand side of the FIR theorem (Theorem A.5) for ``K_hat(L)`` of ``min J_L``.
+def fir_tail_condition(constants, zeta_2, zeta_inf):
+    """What the proof of Lemma A.6 uses the length condition for: the tail
+    ``V~ = Phi~(L+1)`` of ``K_c`` on the estimate must satisfy
+    ``||V~||_2 <= sqrt2 z2 / (1 - sqrt2 z2)`` and ``||V~||_inf <= z_inf / (1 - z_inf)``.
+    Lemma A.4's ``C rho^(L+1)`` bounds both norms; this tests the actual values.
+    Returns ``(holds, need_2, need_inf)``."""
+    need_2 = SQRT2 * zeta_2 / (1 - SQRT2 * zeta_2) if SQRT2 * zeta_2 < 1 else math.inf
+    need_inf = zeta_inf / (1 - zeta_inf) if zeta_inf < 1 else math.inf
+    holds = constants.tail_2 <= need_2 and constants.tail_inf <= need_inf
+    return bool(holds), need_2, need_inf
+
+
+def theorem_a_5(details_fir, uncertainty, L, constants, phi_x_star_hinf=None,
+                phi_u_star_hinf=None, form="printed", printed=False, length_test="lemma_a4"):
+    """Right-hand side of the FIR theorem (Theorem A.5) for ``K_hat(L)`` of ``min J_L`` (A.2).
 
     ``form="printed"``: ``6 sqrt2 (1 + M) (eps_A_2 ||Phi*_x||_Hinf + eps_B_2 ||Phi*_u||_Hinf) + M``;
     ``form="zeta"``: ``6 sqrt2 (1 + M) zeta_2 + M``; ``form="exact"``:
     ``(1 + M) / (1 - 3 sqrt2 zeta_2) - 1`` (the proof before its last simplification).
 
     Hypotheses: ``M`` finite, computed with the factor-3 sets (:func:`fir_gap_details`);
-    ``zeta_inf < 1/3``; ``zeta_2 < 1/(3 sqrt2)``; and, sound version (default, NOTES erratum 5),
-    ``zeta_2 <= 1/(6 sqrt2)`` for the simplified forms "printed"/"zeta". ``printed=True`` drops that
-    extra condition, as the paper does. The length condition on ``L`` is checked when
-    ``constants`` (:func:`lemma_a4_constants`) are given and reported in ``terms`` either way.
+    ``zeta_inf < 1/3``; ``zeta_2 < 1/(3 sqrt2)``; the sound version (default, NOTES erratum 5)
+    also needs ``zeta_2 <= 1/(6 sqrt2)`` for the simplified forms "printed"/"zeta"
+    (``printed=True`` drops it, as the paper does); and the length condition:
+    ``length_test="lemma_a4"`` is the theorem's ``L >= L_min(C, rho)``
+    (:func:`fir_length_condition`), ``"direct"`` the tail bounds the proof actually needs
+    (:func:`fir_tail_condition`).
+
+    Parameters
+    ----------
+    details_fir : GapDetails from :func:`fir_gap_details`
+    uncertainty : Uncertainty;  L : FIR length of the synthesis
+    constants : DecayConstants from :func:`lemma_a4_constants` for this estimate and L
     """
     _check_details(details_fir)
     L = as_positive_int(L, "L")
+    if not isinstance(constants, DecayConstants):
+        raise TypeError("constants must be a DecayConstants (lemma_a4_constants)")
+    if length_test not in ("lemma_a4", "direct"):
+        raise ValueError(f"length_test must be 'lemma_a4' or 'direct', got {length_test!r}")
     z2, zi, M = details_fir.zeta_2, details_fir.zeta_inf, details_fir.M
-    terms = dict(zeta_2=z2, zeta_inf=zi, M=M)
+    Lmin = fir_length_condition(constants, z2, zi)
+    tail_ok, need_2, need_inf = fir_tail_condition(constants, z2, zi)
+    terms = dict(zeta_2=z2, zeta_inf=zi, M=M, L_min=Lmin, C=constants.C, rho=constants.rho,
+                 tail_2=constants.tail_2, tail_inf=constants.tail_inf, tail_need_2=need_2,
+                 tail_need_inf=need_inf, tail_ok=tail_ok)
     failed = []
     if not math.isfinite(M):
         failed.append("the factor-3 doubly robust problem is infeasible (M_zeta = inf)"
@@ -291,11 +326,11 @@ def theorem_a_5(details_fir, uncertainty, L, constants=None, phi_x_star_hinf=Non
     elif not printed and form != "exact" and z2 > 1 / (6 * SQRT2):
         failed.append(f"zeta_2 = {z2:.4g} > 1/(6 sqrt2) = {1 / (6 * SQRT2):.4g}, needed for "
                       "1/(1 - 3 sqrt2 zeta_2) <= 1 + 6 sqrt2 zeta_2 (NOTES erratum 5)")
-    if constants is not None:
-        Lmin = fir_length_condition(constants, z2, zi)
-        terms.update(L_min=Lmin, C=constants.C, rho=constants.rho)
-        if not L >= Lmin:
-            failed.append(f"L = {L} < {Lmin:.1f}, the length Lemma A.4's constants require")
+    if length_test == "lemma_a4" and not L >= Lmin:
+        failed.append(f"L = {L} < L_min = {Lmin:.1f} from Lemma A.4's constants")
+    if length_test == "direct" and not tail_ok:
+        failed.append(f"tail of K_c on the estimate at L + 1 = {L + 1}: ||.||_2 = {constants.tail_2:.3g} "
+                      f"(needs <= {need_2:.3g}), ||.||_inf = {constants.tail_inf:.3g} (needs <= {need_inf:.3g})")
     Mv = M if math.isfinite(M) else 0.0
     if form == "printed":
         if phi_x_star_hinf is None or phi_u_star_hinf is None:
@@ -446,3 +481,14 @@ def small_ball_probability_mc(a, X_samples, theta, second_moment=None):
     a = np.atleast_1d(np.asarray(a, dtype=float))
     thr = math.sqrt(theta * m2)
     return np.array([np.mean(np.abs(ai + X) >= thr) for ai in a])
+
+
+def uniform_small_ball_exact(a, half_width, t):
+    """``P(|a + X| >= t)`` exactly for ``X`` uniform on ``[-half_width, half_width]``:
+    one minus the length of ``[-t - a, t - a]`` inside the support over ``2 half_width``."""
+    s = as_nonneg(half_width, "half_width")
+    if s == 0:
+        raise ValueError("half_width must be > 0")
+    a = np.asarray(a, dtype=float)
+    lo, hi = np.maximum(-t - a, -s), np.minimum(t - a, s)
+    return 1.0 - np.clip(hi - lo, 0.0, None) / (2 * s)

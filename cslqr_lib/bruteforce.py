@@ -5,13 +5,12 @@
   enumeration and simulation of the controller's state-space realisation.
   ``x_k`` is affine in the disturbances, so its extremes over the box are
   attained at vertices: this checks Proposition 2.1 without using its formula.
-* :func:`closed_loop_response` / :func:`exact_worst_case`: the impulse response
-  of a controller in feedback with a *given* (e.g. true) system, computed from
-  the realisation (Section 3.3), and from it the exact worst case
+* :func:`exact_worst_case`: from the impulse response of a controller in
+  feedback with a *given* (e.g. true) system, computed from the realisation
+  (Section 3.3, :mod:`cslqr_lib.closed_loop`), the exact worst case
   ``F_j Phi(k+1) x0 + sigma_w sum_{t<=k} ||F_j Phi(t)||_1`` over a long horizon,
   with a certified bound on what lies beyond it. This is what Theorem 3.1
   promises to keep below ``b``.
-* :func:`h2_cost` : the LQR cost of the same closed loop from a Lyapunov equation.
 """
 import itertools
 from dataclasses import dataclass
@@ -19,64 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import as_matrix, as_nonneg, as_positive_int, as_vector
-from .systems import LinearSystem
+from .closed_loop import closed_loop, responses
 from .tube import worst_case_tube
 
 MAX_VERTEX_SEQUENCES = 2 ** 16
-
-
-def closed_loop_matrices(system, controller):
-    """State-space closed loop of ``system`` with ``controller``.
-
-    The closed-loop state is ``z = (x, xi)``: ``z+ = A_cl z + E w``,
-    ``x = C_x z``, ``u = C_u z``, with ``xi`` the controller state.
-
-    Parameters
-    ----------
-    system : LinearSystem (n states, d inputs)
-    controller : SLSController (anything with ``matrices()``) or a static gain (d, n)
-        meaning ``u = K x``.
-
-    Returns
-    -------
-    A_cl (N, N), E (N, n), C_x (n, N), C_u (d, N)
-    """
-    if not isinstance(system, LinearSystem):
-        raise TypeError(f"system must be a LinearSystem, got {type(system).__name__}")
-    A, B, n, d = system.A, system.B, system.n, system.d
-    if isinstance(controller, np.ndarray) or isinstance(controller, list):
-        K = as_matrix(controller, "controller", (d, n))
-        A_K, B_K, C_K, D_K = np.zeros((0, 0)), np.zeros((0, n)), np.zeros((d, 0)), K
-    else:
-        A_K, B_K, C_K, D_K = controller.matrices()
-    N_K = A_K.shape[0]
-    A_cl = np.block([[A + B @ D_K, B @ C_K], [B_K, A_K]]) if N_K else A + B @ D_K
-    E = np.vstack([np.eye(n), np.zeros((N_K, n))])
-    C_x = np.hstack([np.eye(n), np.zeros((n, N_K))])
-    C_u = np.hstack([D_K, C_K])
-    return A_cl, E, C_x, C_u
-
-
-def closed_loop_response(system, controller, T):
-    """Impulse response ``Phi_x(1..T)``, ``Phi_u(1..T)`` of the closed loop.
-
-    ``Phi_x(t) = C_x A_cl^{t-1} E`` and ``Phi_u(t) = C_u A_cl^{t-1} E``, so that
-    ``x_k = Phi_x(k+1) x0 + sum_{t=1..k} Phi_x(t) w_{k-t}`` (eq. 1.2 with NOTES'
-    indices). For a static gain this is ``(A + B K)^{t-1}`` and ``K (A + B K)^{t-1}``.
-
-    Returns
-    -------
-    phi_x : (T, n, n), phi_u : (T, d, n)
-    """
-    T = as_positive_int(T, "T")
-    A_cl, E, C_x, C_u = closed_loop_matrices(system, controller)
-    M = E.copy()
-    phi_x = np.empty((T, C_x.shape[0], E.shape[1]))
-    phi_u = np.empty((T, C_u.shape[0], E.shape[1]))
-    for t in range(T):
-        phi_x[t], phi_u[t] = C_x @ M, C_u @ M
-        M = A_cl @ M
-    return phi_x, phi_u
 
 
 @dataclass
@@ -119,8 +64,9 @@ def vertex_worst_case(system, controller, x0, sigma_w, F, horizon, signal="x"):
     if count > MAX_VERTEX_SEQUENCES:
         raise ValueError(f"horizon = {horizon} needs 2^{n * horizon} sequences (more than "
                          f"2^16); use horizon <= {16 // n}")
-    A_cl, E, C_x, C_u = closed_loop_matrices(system, controller)
-    C = C_x if signal == "x" else C_u
+    loop = closed_loop(controller, system)
+    A_cl, E = loop.A_cl, loop.B_w
+    C = loop.C_x if signal == "x" else loop.C_u
     F = as_matrix(F, "F", (None, C.shape[0]))
     signs = np.array(list(itertools.product((-1.0, 1.0), repeat=n * horizon)))
     W = sigma_w * signs.reshape(count, horizon, n)
@@ -197,10 +143,11 @@ def exact_worst_case(system, controller, x0, sigma_w, F, T=400, signal="x"):
     ExactWorstCase
     """
     T = as_positive_int(T, "T")
-    A_cl, E, C_x, C_u = closed_loop_matrices(system, controller)
-    rho = float(np.max(np.abs(np.linalg.eigvals(A_cl)))) if A_cl.size else 0.0
-    phi_x, phi_u = closed_loop_response(system, controller, T + 1)
-    taps, C = (phi_x, C_x) if signal == "x" else (phi_u, C_u)
+    loop = closed_loop(controller, system)
+    A_cl = loop.A_cl
+    rho = loop.spectral_radius
+    phi_x, phi_u = responses(controller, system, T + 1)
+    taps, C = (phi_x, loop.C_x) if signal == "x" else (phi_u, loop.C_u)
     F = as_matrix(F, "F", (None, C.shape[0]))
     tube = worst_case_tube(taps, x0, sigma_w, F=F, horizon=T)
     if rho >= 1:
@@ -218,17 +165,26 @@ def exact_worst_case(system, controller, x0, sigma_w, F, T=400, signal="x"):
     return ExactWorstCase(tube.upper, tube.lower, sup, inf, float(c), rho)
 
 
-def h2_cost(system, controller, Q, R):
-    """LQR cost ``J`` (H2 norm, not squared, eq. 2.4 normalised by sigma^2) of the
-    closed loop, from the discrete Lyapunov equation of its realisation.
+def worst_case_trajectory(system, controller, x0, sigma_w, F_j, k, T=None, signal="x"):
+    """Simulate ``controller`` on ``system`` under the disturbance that maximises ``F_j x_k``
+    (or ``F_j u_k``) on *that* closed loop: ``w_{k-t} = sigma_w sign(F_j Phi(t))`` for
+    ``t = 1..k``, computed from its true response, and ``w = 0`` after ``k``.
 
-    ``J^2 = trace(E^T P E)`` with ``P = A_cl^T P A_cl + C_x^T Q C_x + C_u^T R C_u``.
-    Returns ``inf`` for an unstable closed loop.
+    The simulated ``F_j x_k`` equals the exact worst case of :func:`exact_worst_case`
+    at time ``k``; this is how a notebook shows a trajectory that actually reaches it.
+
+    Returns
+    -------
+    cslqr_lib.Trajectory of length ``T`` (default ``k + 10``)
     """
-    from scipy.linalg import solve_discrete_lyapunov
-    A_cl, E, C_x, C_u = closed_loop_matrices(system, controller)
-    if np.max(np.abs(np.linalg.eigvals(A_cl))) >= 1:
-        return np.inf
-    Qc = C_x.T @ np.asarray(Q, float) @ C_x + C_u.T @ np.asarray(R, float) @ C_u
-    P = solve_discrete_lyapunov(A_cl.T, Qc)
-    return float(np.sqrt(np.trace(E.T @ P @ E)))
+    from .simulate import simulate
+    from .tube import worst_case_disturbance
+    k = int(k)
+    T = k + 10 if T is None else int(T)
+    if T < k:
+        raise ValueError(f"T = {T} must be at least k = {k}")
+    phi_x, phi_u = responses(controller, system, max(k, 1))
+    taps = phi_x if signal == "x" else phi_u
+    w = np.zeros((T, system.n))
+    w[:k] = worst_case_disturbance(taps, F_j, k, sigma_w)
+    return simulate(system, controller, x0, w)

@@ -4,11 +4,14 @@ With responses ``(Phi_x, Phi_u, V)`` designed on ``(A_hat, B_hat)`` (eq. 3.4)
 and a true system ``A* = A_hat + Delta_A``, ``B* = B_hat + Delta_B``,
 
     [zI - A*, -B*] [Phi_x; Phi_u] = I + delta_L,
-    delta_L = z^-L V - (Delta_A Phi_x + Delta_B Phi_u),
+    delta_L = -(z^-L V + Delta_A Phi_x + Delta_B Phi_u),
 
 so the true closed loop is ``[Phi_x; Phi_u] (I + delta_L)^{-1}`` (eq. 2.3 and
-the proof of Proposition A.6). The paper writes ``Delta_hat`` with the other
-sign convention; every norm is the same because the error set is symmetric.
+the proof of Proposition A.6). (For FIR taps ``z Phi_x - A Phi_x - B Phi_u =
+I - z^-L V`` with ``V = A Phi_x(L) + B Phi_u(L)``; the FIR-tail identity of
+Appendix A and the constraint of the FIR problem there print ``+ z^-L V``.) The paper writes ``Delta_hat`` with the other sign
+convention for the model error; the norms of ``delta_L`` over a symmetric error
+set are unaffected.
 """
 import numpy as np
 
@@ -18,14 +21,14 @@ from .systems import LinearSystem, Uncertainty
 
 
 def delta_taps(phi_x, phi_u, V, Delta_A, Delta_B):
-    """Taps of ``delta_L`` (L, n, n): ``-(Delta_A Phi_x(t) + Delta_B Phi_u(t))``, plus ``V`` at ``t = L``."""
+    """Taps of ``delta_L`` (L, n, n): ``-(Delta_A Phi_x(t) + Delta_B Phi_u(t))``, minus ``V`` at ``t = L``."""
     phi_x, phi_u = np.asarray(phi_x, float), np.asarray(phi_u, float)
     n = phi_x.shape[1]
     Delta_A = as_matrix(Delta_A, "Delta_A", (n, n))
     Delta_B = as_matrix(Delta_B, "Delta_B", (n, phi_u.shape[1]))
     D = -(np.einsum("ij,tjk->tik", Delta_A, phi_x) + np.einsum("ij,tjk->tik", Delta_B, phi_u))
     if V is not None:
-        D[-1] = D[-1] + np.asarray(V, float)
+        D[-1] = D[-1] - np.asarray(V, float)
     return D
 
 

@@ -30,13 +30,14 @@ import numpy as np
 
 from . import constraints as cons
 from .errors import InfeasibleError, SolverFailedError
-from .norms import freq_response, hinf_bounds, stack_taps
+from .norms import freq_response, hinf_bounds, sigma_on_grid, stack_taps
 from .problem import ConstrainedLQR
 from .synthesis import smallest_tau
 from .systems import Uncertainty
 
 GAMMA_MAX = 1 - 1e-6        # the same ceiling on gamma as cslqr_lib.synthesis (S_MAX)
-N_CUTS = 16
+N_CUTS = 36
+CUTS_PER_ROUND = 3
 TAU_GRID = (0.02, 0.08, 0.18, 0.32, 0.5, 0.7, 0.88)   # fractions of [tau_min, 1)
 GOLDEN = (math.sqrt(5) - 1) / 2
 
@@ -80,7 +81,7 @@ class _Program:
             b_x=cp.Parameter(F_x.shape[0]), bu_s=cp.Parameter(F_u.shape[0]),
             bu_0=cp.Parameter(F_u.shape[0]),
             Kx=cp.Parameter((N_CUTS, n * L * n)), Ku=cp.Parameter((N_CUTS, d * L * n)),
-            Kw=cp.Parameter((N_CUTS, n * n)),
+            Kw=cp.Parameter((N_CUTS, n * n)), level=cp.Parameter(nonneg=True),
         )
         c = [Px[:, :n] == np.eye(n), W == P["A"] @ Px[:, -n:] + P["B"] @ Pu[:, -n:]]
         if L > 1:
@@ -111,7 +112,7 @@ class _Program:
             c.append(P["eAi"] * rx + P["eBi"] * ru + lv <= P["tau"])
         c += [P["Kx"] @ cp.vec(Px, order="F") + P["Ku"] @ cp.vec(Pu, order="F") <= h,
               P["Kw"] @ cp.vec(W, order="F") <= nu,
-              np.sqrt(2) * h + nu <= GAMMA_MAX]
+              np.sqrt(2) * h + nu <= P["level"]]
         self.problem = cp.Problem(cp.Minimize(s), c)
         assert self.problem.is_dcp(dpp=True)
         self.var = dict(Px=Px, Pu=Pu, s=s)
@@ -190,11 +191,22 @@ def supported_sigma_eta(prob, uncertainty, phi_x, phi_u, V, paper_l1=False):
     return float(min(cand_x, cand_u)), tau
 
 
-def _solve_at_tau(prog, prob, unc, tau, paper_l1, max_rounds=40):
+def _peaks(G, k=CUTS_PER_ROUND):
+    """Up to ``k`` frequencies of local maxima of ``sigma_max(G(e^jw))``, largest first."""
+    om, sig = sigma_on_grid(G, max(129, 8 * G.shape[0] + 1))
+    ext = np.concatenate([[-np.inf], sig, [-np.inf]])
+    idx = np.where((ext[1:-1] >= ext[:-2]) & (ext[1:-1] >= ext[2:]))[0]
+    return om[idx[np.argsort(-sig[idx])][:k]]
+
+
+def _solve_at_tau(prog, prob, unc, tau, paper_l1, max_rounds=30):
     """``(sigma_eta, tau_used, gamma, phi_x, phi_u, V, n_solves)`` at this ``tau``, or
-    ``None`` when the program is infeasible."""
+    ``None`` when the program is infeasible or the H-infinity cuts do not certify
+    ``gamma < 1`` within ``max_rounds`` (then this ``tau`` is treated as infeasible: a
+    conservative answer, never an optimistic one)."""
     P = prog.par
     P["tau"].value, P["rho"].value = tau, tau / (1 - tau)
+    P["level"].value = GAMMA_MAX
     prog.reset_cuts()
     for n_solves in range(1, max_rounds + 1):
         prog.push_cuts()
@@ -216,22 +228,23 @@ def _solve_at_tau(prog, prob, unc, tau, paper_l1, max_rounds=40):
         V = A @ phi_x[-1] + B @ phi_u[-1]
         vnorm = float(np.linalg.norm(V, 2))
         G = stack_taps(phi_x, phi_u, unc.eps_A_2, unc.eps_B_2)
-        for rtol in (1e-2, 1e-6):             # a loose certificate is usually enough
-            _, hinf, omega = hinf_bounds(G, rtol=rtol)
-            gamma = np.sqrt(2) * hinf + vnorm
-            if gamma < GAMMA_MAX:
-                break
+        lower, hinf, omega = hinf_bounds(G, rtol=1e-2)      # a loose certificate is usually enough
+        if np.sqrt(2) * hinf + vnorm >= GAMMA_MAX > np.sqrt(2) * lower + vnorm:
+            lower, hinf, omega = hinf_bounds(G, rtol=1e-6)  # undecided: tighten the bracket
+        gamma = np.sqrt(2) * hinf + vnorm
         if gamma < GAMMA_MAX:
             sig, tau_used = supported_sigma_eta(prob, unc, phi_x, phi_u, V, paper_l1)
             return sig, tau_used, float(gamma), phi_x, phi_u, V, n_solves
-        i = prog.n_cuts % N_CUTS
-        prog.cx[i], prog.cu[i] = _hinf_cut(phi_x, phi_u, unc.eps_A_2, unc.eps_B_2, omega)
-        prog.n_cuts += 1
+        for om in _peaks(G):
+            i = prog.n_cuts % N_CUTS
+            prog.cx[i], prog.cu[i] = _hinf_cut(phi_x, phi_u, unc.eps_A_2, unc.eps_B_2, om)
+            prog.n_cuts += 1
         U_, _, Vh = np.linalg.svd(V)
         prog.cw[prog.n_wcuts % N_CUTS] = np.outer(U_[:, 0], Vh[0]).ravel(order="F")
         prog.n_wcuts += 1
-    raise SolverFailedError(f"largest_sigma_eta: H-infinity cuts did not certify gamma < 1 "
-                            f"in {max_rounds} rounds at tau = {tau:g}")
+        if gamma < GAMMA_MAX * 1.01:           # the cut relaxation sits just outside: shrink
+            P["level"].value = P["level"].value * (GAMMA_MAX / gamma) ** 1.2
+    return None
 
 
 def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):

@@ -175,6 +175,16 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
       ``b_u`` replaced as stated there); the controller is ``u = K x + eta``.
     * ``paper_l1=True``: the printed stacked L1 bound (3.3) instead of the sound sum.
 
+    Parameters
+    ----------
+    prob : ConstrainedLQR   designed on ``prob.system`` (the estimate).
+    L : int >= 1   FIR length.
+    uncertainty : Uncertainty or None   model-error budget; None for the nominal problem.
+    gamma, tau : float in [0, 1) or None   fixed values, or None to optimise.
+    sigma_eta : float >= 0   excitation bound ``||eta_k||_inf`` of the learning controller.
+    paper_l1 : bool
+    solver : str or None   one cvxpy solver name instead of the fallback chain.
+
     Returns
     -------
     SynthesisResult

@@ -46,6 +46,7 @@ step ``k + 1`` dominate those at step ``k`` for a start ``x_H`` with
 ``max(sigma_w_eff, ||x_H||_inf)`` is unchanged). :func:`handover_radius` returns it
 and :class:`SwitchedController` runs warm start then learning controller.
 """
+import warnings
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -57,7 +58,7 @@ from .problem import ConstrainedLQR
 from .systems import Uncertainty
 
 MARGIN = 1e-6        # relative margin on every right-hand side (solver tolerance)
-SLACK_WEIGHT = 1e4
+SLACK_WEIGHT = 1e2
 
 
 @dataclass
@@ -234,7 +235,7 @@ def _bounds(phi_x, phi_u, x0, beta):
     return per_t(phi_x), per_t(phi_u)
 
 
-def warm_start(prob, uncertainty, H=20, terminal_radius=None, max_iter=40, tol=1e-4):
+def warm_start(prob, uncertainty, H=20, terminal_radius=None, max_iter=30, tol=1e-3):
     """Design the finite-horizon robust warm-start controller (module docstring).
 
     Parameters
@@ -279,36 +280,67 @@ def warm_start(prob, uncertainty, H=20, terminal_radius=None, max_iter=40, tol=1
     P["b_u"].value = prob.U.b * (1 - MARGIN)
     r_x, r_u = prob.X.linf_radius(), prob.U.linf_radius()
     beta = np.full(H, prob.sigma_w + eA * r_x + eB * r_u)      # Appendix B's constant bound
+    best, reason = None, "no solve"
     for it in range(1, max_iter + 1):
         P["beta"].value = beta * (1 - MARGIN)
-        try:
-            prog.problem.solve(solver="CLARABEL")
-        except cp.error.SolverError:
-            prog.problem.solve(solver="SCS", eps_abs=1e-9, eps_rel=1e-9, max_iters=200000)
-        if prog.problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-            raise InfeasibleError(
-                f"warm start (horizon H = {H}): the robust state/input constraints cannot be met "
-                f"from x0 = {x0} with eps_inf = ({eA:g}, {eB:g}); reduce ||x0|| or eps, or raise H",
-                family="warm start: state/input polytope")
-        if prog.problem.status != cp.OPTIMAL:
-            raise SolverFailedError(f"warm start: solver status {prog.problem.status}")
+        status = _solve(prog.problem)
+        if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+            reason = "the robust state/input constraints cannot be met with the current tube"
+            break
         phi_u = prog.responses()
         phi_x = _exact_phi_x(A, B, phi_u, H)
-        X, U = _bounds(phi_x, phi_u, x0, beta)
-        new = np.maximum(prob.sigma_w + eA * X[:H] + eB * U, prob.sigma_w)
-        done = np.max((beta - new) / beta) < tol and prog.z.value < 1e-9
-        beta = np.minimum(beta, new)
-        if done:
-            break
-    res = WarmStartResult(prob, uncertainty, H, phi_x, phi_u, np.concatenate([[np.max(np.abs(x0))], beta]),
-                          *_bounds(phi_x, phi_u, x0, beta), terminal_radius, it)
-    problem = certify(res)
-    if problem:
+        new = tightest_tube(phi_x, phi_u, x0, prob.sigma_w, eA, eB)
+        res = WarmStartResult(prob, uncertainty, H, phi_x, phi_u, np.concatenate([[np.max(np.abs(x0))], new]),
+                              *_bounds(phi_x, phi_u, x0, new), terminal_radius, it)
+        reason = certify(res)
+        if not reason:
+            best = res
+            if np.max(np.abs(beta - new) / beta) < tol:
+                break
+        beta = new
+    if best is None:
         raise InfeasibleError(
-            f"warm start (horizon H = {H}) from x0 = {x0}: {problem} after {it} tube iterations "
-            f"(eps_inf = {eA:g}); reduce ||x0|| or eps, raise H or the terminal radius",
-            family="warm start: terminal set")
-    return res
+            f"warm start (horizon H = {H}) from x0 = {x0}: {reason} after {it} tube iterations "
+            f"(eps_inf = {eA:g}, {eB:g}); reduce ||x0|| or eps, raise H or the terminal radius",
+            family="warm start (finite-horizon robust constraints)")
+    return best
+
+
+def _solve(problem):
+    """Solve through Clarabel, then looser Clarabel, then SCS. Inaccurate answers are
+    accepted: every design is certified in numpy afterwards (:func:`certify`)."""
+    for name, opts in (("CLARABEL", {}),
+                       ("CLARABEL", dict(tol_gap_abs=1e-6, tol_gap_rel=1e-6, tol_feas=1e-7)),
+                       ("SCS", dict(eps_abs=1e-7, eps_rel=1e-7, max_iters=100000))):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)     # "solution may be inaccurate"
+                problem.solve(solver=name, **opts)
+        except cp.error.SolverError:
+            continue
+        if problem.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE, cp.INFEASIBLE,
+                              cp.INFEASIBLE_INACCURATE):
+            return problem.status
+    raise SolverFailedError(f"warm start: every solver failed (last status {problem.status})")
+
+
+def tightest_tube(phi_x, phi_u, x0, sigma_w, eps_A_inf, eps_B_inf):
+    """The smallest ``beta`` (H,) meeting the tube condition for these responses.
+
+    ``beta_t = sigma_w + eps_A X_{t-1} + eps_B U_{t-1}``, where ``X_{t-1}``, ``U_{t-1}`` use
+    ``beta_1 .. beta_{t-1}`` only (strict causality), so one forward pass is exact.
+    """
+    H = phi_u.shape[0]
+    beta = np.zeros(H)
+    ax = np.abs(np.einsum("tij,j->ti", phi_x[:, 0], x0))            # (H+1, n)
+    au = np.abs(np.einsum("tij,j->ti", phi_u[:, 0], x0))            # (H, d)
+    rx = np.abs(phi_x[:, 1:]).sum(axis=3)                            # (H+1, H, n): row l1 per block
+    ru = np.abs(phi_u[:, 1:]).sum(axis=3)                            # (H, H, d)
+    for t in range(1, H + 1):
+        X = (ax[t - 1] + rx[t - 1, :t - 1].T @ beta[:t - 1]).max()
+        U = (au[t - 1] + ru[t - 1, :t - 1].T @ beta[:t - 1]).max()
+        beta[t - 1] = (sigma_w + eps_A_inf * X + eps_B_inf * U) * (1 + 1e-9)   # strict margin
+    return beta
 
 
 def _exact_phi_x(A, B, phi_u, H):

@@ -4,6 +4,7 @@ One throwaway JupyterLab server and one headless Debian Chromium serve the whole
 widget notebook gets one Lab tab, opened and Run-All'ed once, shared by that notebook's tests.
 Playwright is imported lazily so that collection works (and tests skip) without it.
 """
+import contextlib
 import json
 import os
 import re
@@ -12,6 +13,7 @@ import signal
 import socket
 import subprocess
 import sys
+import types
 import urllib.parse
 import urllib.request
 from pathlib import Path
@@ -26,7 +28,8 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 EXPECT_MS = 60_000    # every wait after one slider move (Playwright's own default is 5 s)
 RUN_ALL_MS = 300_000  # Run All of a real notebook under CSLQR_FAST=1, same budget as nbmake
-SCREENSHOT_DIR = Path(os.environ.get("CSLQR_SCREENSHOT_DIR", REPO / "test-artifacts" / "screenshots"))
+SCREENSHOT_DIR = Path(os.environ.get("CSLQR_SCREENSHOT_DIR",
+                                     REPO / "test-artifacts" / "screenshots")).resolve()
 SCREENSHOTS = []      # paths saved this session, listed in the terminal summary
 
 
@@ -99,7 +102,7 @@ def _stop(proc):
 
 @pytest.fixture(scope="session")
 def lab_server(tmp_path_factory, browser_context):
-    """JupyterLab on 127.0.0.1 serving copies of the widget notebooks; yields its base URL."""
+    """JupyterLab on 127.0.0.1 serving copies of the widget notebooks; yields .url and .log."""
     base = tmp_path_factory.mktemp("jupyterlab")
     root = base / "root"  # copies, so autosave never touches the committed notebooks
     for nb in widget_notebooks():
@@ -130,12 +133,13 @@ def lab_server(tmp_path_factory, browser_context):
                 pass
             try:  # doubles as the poll interval; returns at once if the server died
                 proc.wait(timeout=0.2)
-                pytest.fail(f"JupyterLab exited ({proc.returncode}):\n{log_path.read_text()[-3000:]}")
+                pytest.fail(f"JupyterLab exited ({proc.returncode}):\n"
+                            f"{log_path.read_text()[-3000:]}")
             except subprocess.TimeoutExpired:
                 pass
         else:
             pytest.fail(f"JupyterLab did not come up on {url}; log: {log_path}")
-        yield url
+        yield types.SimpleNamespace(url=url, log=log_path)
     finally:
         _stop(proc)
 
@@ -145,40 +149,54 @@ _PANEL = "const panel = [...window.jupyterapp.shell.widgets('main')].find(w => w
 _IDLE = _PANEL + """
   const kernel = panel?.sessionContext?.session?.kernel;
   if (!kernel || kernel.status !== 'idle') return false;
-  const cells = Array.from(panel.content.model.cells).filter(c => c.type === 'code');
-  const errored = cells.some(c => Array.from({length: c.outputs.length},
-                                             (_, i) => c.outputs.get(i).type).includes('error'));
-  // Done when every non-empty code cell ran to completion, or a cell errored (Run All stops there).
-  return errored || cells.every(c => !c.sharedModel.getSource().trim()
-                                || (c.executionCount !== null && c.executionState !== 'running'));"""
-_ERRORS = _PANEL + """
-  return Array.from(panel.content.model.cells).filter(c => c.type === 'code').flatMap(c =>
-    Array.from({length: c.outputs.length}, (_, i) => c.outputs.get(i).toJSON())
-      .filter(o => o.output_type === 'error').map(o => `${o.ename}: ${o.evalue}`));"""
+  // Done when every non-empty code cell ran to completion, or an error came (Run All stops there).
+  return window.cslqrErrors[id].length > 0 || Array.from(panel.content.model.cells).every(c =>
+    c.type !== 'code' || !c.sharedModel.getSource().trim()
+    || (c.executionCount !== null && c.executionState !== 'running'));"""
+# Record every error the kernel reports on this tab's iopub channel, including those raised by a
+# widget callback outside its Output (Lab shows those only in its log console).
+_RECORD_ERRORS = _PANEL + """
+  const errors = (window.cslqrErrors ??= {})[id] = [];
+  panel.sessionContext.iopubMessage.connect((_, msg) => {
+    const c = msg.content, type = msg.header.msg_type;
+    if (type === 'error') errors.push(`${c.ename}: ${c.evalue}`);
+    if (type === 'stream' && c.name === 'stderr' && c.text.includes('Traceback'))
+      errors.push(c.text.trim().split('\\n').slice(-3).join(' | '));
+  });"""
 
 
 class LabNotebook:
     """One notebook open in a Lab tab: the page object the tests talk to."""
 
-    def __init__(self, context, url, notebook):
-        from playwright.sync_api import expect
-        self.expect, self.path = expect, notebook
+    def __init__(self, context, server, notebook):
+        from playwright.sync_api import TimeoutError, expect
+        self._expect, self._timeout_error = expect, TimeoutError
+        self.path, self.log = notebook, server.log
         self.metadata = json.loads(notebook.read_text(encoding="utf-8"))["metadata"]
         self.page = context.new_page()
         rel = urllib.parse.quote(f"{notebook.parent.name}/{notebook.name}")
-        self.page.goto(f"{url}/lab/tree/{rel}?reset")  # ?reset: no tabs restored from before
+        self.page.goto(f"{server.url}/lab/tree/{rel}?reset")  # ?reset: no tabs restored from before
         self.page.wait_for_function("() => window.jupyterapp?.shell.currentWidget?.sessionContext"
                                     "?.session?.kernel?.status === 'idle'")
         self.id = self.page.evaluate("() => window.jupyterapp.shell.currentWidget.id")
         self.panel = self.page.locator(f'[id="{self.id}"]')
+        self.js(_RECORD_ERRORS)
 
     def js(self, body):
         return self.page.evaluate(f"(id) => {{ {body} }}", self.id)
 
+    def _wait_for(self, expression, arg, timeout, what):
+        """page.wait_for_function, failing with `what` and the end of the server log."""
+        try:
+            self.page.wait_for_function(expression, arg=arg, timeout=timeout)
+        except self._timeout_error:
+            raise AssertionError(f"{what} within {timeout / 1000:.0f} s; end of the server log:"
+                                 f"\n{self.log.read_text()[-3000:]}") from None
+
     def wait_idle(self, timeout=EXPECT_MS):
         """Kernel idle and no cell queued or running; the status bar agrees."""
-        self.page.wait_for_function(f"(id) => {{ {_IDLE} }}", arg=self.id, timeout=timeout)
-        self.expect(self.page.locator("#jp-main-statusbar")).to_contain_text("Idle")
+        self._wait_for(f"(id) => {{ {_IDLE} }}", self.id, timeout, "the kernel did not go idle")
+        self._expect(self.page.locator("#jp-main-statusbar")).to_contain_text("Idle")
 
     def run_all(self):
         """Clear stale outputs, then menu Run -> Run All Cells, and wait for the kernel."""
@@ -188,29 +206,54 @@ class LabNotebook:
         self.page.locator(".lm-Menu-itemLabel").filter(has_text=_exact("Run All Cells")).click()
         self.wait_idle(timeout=RUN_ALL_MS)
 
-    def slider(self, description):
-        """The first slider labelled exactly `description`, or None."""
+    def _labelled(self, description):
+        """Sliders labelled exactly `description`, as a relative locator (usable in `has=`)."""
         label = self.page.locator(".widget-label").filter(has_text=_exact(description))
-        found = self.panel.locator(".widget-slider").filter(has=label)
-        return found.first if found.count() else None
+        return self.page.locator(".widget-slider").filter(has=label)
 
-    def plot(self, slider):
-        """The figure in the widget Output of the cell that shows `slider`."""
-        cell = self.panel.locator(".jp-CodeCell").filter(has=slider)
-        return cell.locator(".widget-output .jp-OutputArea-output img")
+    def cell(self, description):
+        """The first code cell of this notebook showing such a slider."""
+        return self.panel.locator(".jp-CodeCell").filter(has=self._labelled(description)).first
 
-    def widget_output(self, slider):
-        return self.panel.locator(".jp-CodeCell").filter(has=slider).locator(".widget-output")
+    def slider(self, description):
+        """That slider, or None."""
+        cell = self.cell(description)
+        return cell.locator(self._labelled(description)).first if cell.count() else None
+
+    def plot(self, description):
+        """The figure in the widget Output beside that slider."""
+        return self.cell(description).locator(".widget-output .jp-OutputArea-output img")
+
+    def widget_output(self, description):
+        return self.cell(description).locator(".widget-output")
+
+    @contextlib.contextmanager
+    def redraw(self, description):
+        """Around an action: afterwards wait until the Output beside that slider has new content
+        (a new figure, a message, a traceback) and the kernel is idle again."""
+        output = self.widget_output(description).element_handle()
+        before = output.inner_html()
+        yield
+        self._wait_for("([out, old, id]) => out.innerHTML !== old || window.cslqrErrors[id].length",
+                       [output, before, self.id], EXPECT_MS,
+                       f"the Output beside {description!r} did not change (nor did an error come)")
+        self.wait_idle()
 
     def errors(self):
-        """Cell outputs of type error, and stderr tracebacks anywhere (widget Outputs too)."""
-        shown = self.panel.locator('.jp-RenderedText[data-mime-type="application/vnd.jupyter.stderr"]')
-        tracebacks = [t[:500] for t in shown.all_inner_texts() if "Traceback" in t]
-        return self.js(_ERRORS) + tracebacks
+        """Errors the kernel reported since the last call, and stderr tracebacks shown anywhere
+        in the notebook (so each error fails the test that caused it, and the ones after)."""
+        stderr = '.jp-RenderedText[data-mime-type="application/vnd.jupyter.stderr"]'
+        tracebacks = [t[:500] for t in self.panel.locator(stderr).all_inner_texts()
+                      if "Traceback" in t]
+        return self.js("return window.cslqrErrors[id].splice(0);") + tracebacks
 
     def screenshot(self, name):
         SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
         path = SCREENSHOT_DIR / f"{name}.png"
+        widgets = self.panel.locator(".jp-Cell-outputArea").filter(
+            has=self.page.locator(".widget-slider"))
+        if widgets.count():
+            widgets.first.scroll_into_view_if_needed()  # show the sliders and figure, not the code
         self.page.screenshot(path=str(path))
         SCREENSHOTS.append(path)
         print(f"screenshot: {path}")
@@ -230,10 +273,12 @@ def _exact(text):
 def lab_notebook(request, browser_context, lab_server):
     """The notebook opened in Lab with all cells run; a final screenshot when its tests end."""
     nb = LabNotebook(browser_context, lab_server, request.param)
-    nb.run_all()
-    yield nb
-    nb.screenshot(f"{request.param.stem}-final")
-    nb.close()
+    try:
+        nb.run_all()
+        yield nb
+    finally:  # also after a failed Run All: the picture says what went wrong
+        nb.screenshot(f"{request.param.stem}-final")
+        nb.close()
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -2,9 +2,9 @@
 an infeasible eps prints a clear message instead of a traceback.
 
 The conventions the notebooks follow are in README.md beside this file; fixtures in conftest.py.
-Tests of one notebook share one Lab tab and run in the order written here.
+Tests of one notebook share one Lab tab (opened and Run-All'ed once), each leaving it feasible.
 """
-import math
+import re
 
 import pytest
 
@@ -21,17 +21,25 @@ def readout(slider):
 
 
 def shows(text, value):
-    """Whether readout `text` is `value` rounded for display (e.g. '0.10' for 0.1)."""
-    digits = len(text.lower().split("e")[0].partition(".")[2])
-    return math.isclose(float(text), value, rel_tol=10.0 ** -digits, abs_tol=0.51 * 10.0 ** -digits)
+    """Whether readout `text` is `value` rounded for display (e.g. '0.10' for 0.1, '1.0e-3')."""
+    mantissa, _, exponent = text.lower().partition("e")
+    last_place = 10.0 ** (int(exponent or 0) - len(mantissa.partition(".")[2]))
+    return abs(float(text) - value) <= 0.51 * last_place
 
 
+def figures(nb, description):
+    """The images in the widget Output beside that slider (the convention: exactly one)."""
+    images = nb.plot(description)
+    return [images.nth(i).get_attribute("src") for i in range(images.count())]
+
+
+# After Run All or a redraw the kernel is idle and the page settled: plain asserts, no retries.
 def test_run_all_draws_one_figure(lab_notebook):
     nb = lab_notebook
     assert nb.errors() == []
-    present = [s for s in map(nb.slider, SLIDERS) if s is not None]
+    present = [d for d in SLIDERS if nb.slider(d) is not None]
     assert present, f"{nb.path.name}: no slider described as one of {list(SLIDERS)}"
-    nb.expect(nb.plot(present[0])).to_have_count(1)
+    assert len(figures(nb, present[0])) == 1
     nb.screenshot(nb.path.stem)
 
 
@@ -41,23 +49,24 @@ def test_slider_redraws_figure(lab_notebook, description):
     slider = nb.slider(description)
     if slider is None:
         pytest.skip(f"{nb.path.name} has no {description!r} slider")
-    plot = nb.plot(slider)
-    nb.expect(plot).to_have_count(1)
-    old_src, old_text = plot.get_attribute("src"), readout(slider)
+    old_figures, old_text = figures(nb, description), readout(slider)
+    assert len(old_figures) == 1, f"{len(old_figures)} figures before moving {description}"
 
     handle = slider.locator(".noUi-handle[role=slider]")
-    handle.press(SLIDERS[description])  # the readout follows synchronously in the page
-    if readout(slider) == old_text:     # already at that bound
-        handle.press(OPPOSITE[SLIDERS[description]])
-    # aria-valuetext is the slider's exact value (aria-valuenow is rounded to 0.1).
-    new_value = float(handle.get_attribute("aria-valuetext"))
-    assert not shows(old_text, new_value), f"{description} did not move from {old_text}"
+    with nb.redraw(description):
+        handle.press(SLIDERS[description])  # the readout follows synchronously in the page
+        if readout(slider) == old_text:     # already at that bound
+            handle.press(OPPOSITE[SLIDERS[description]])
+        # aria-valuetext is the slider's exact value (aria-valuenow is rounded to 0.1)
+        new_value = float(handle.get_attribute("aria-valuetext"))
+        assert not shows(old_text, new_value), f"{description} did not move from {old_text}"
 
-    nb.expect(plot).not_to_have_attribute("src", old_src)  # the kernel redrew ...
-    nb.wait_idle()                                          # ... and finished
-    nb.expect(plot).to_have_count(1)                        # replaced, not duplicated
-    assert shows(readout(slider), new_value), (readout(slider), new_value)
     assert nb.errors() == []
+    new_figures = figures(nb, description)
+    said = nb.widget_output(description).inner_text()
+    assert len(new_figures) == 1, f"{len(new_figures)} figures after moving {description}: {said!r}"
+    assert new_figures != old_figures, "the figure did not change"
+    assert shows(readout(slider), new_value), f"readout {readout(slider)!r}, slider at {new_value}"
 
 
 def test_infeasible_eps_says_so(lab_notebook):
@@ -68,12 +77,19 @@ def test_infeasible_eps_says_so(lab_notebook):
     slider = nb.slider("eps")
     assert slider is not None, f"{nb.path.name} declares infeasible_eps but has no eps slider"
 
-    box = slider.locator(".widget-readout")
-    box.fill(str(value))
-    box.press("Enter")
-    output = nb.widget_output(slider)
-    nb.expect(output).to_contain_text("Infeasible")
-    nb.wait_idle()
-    assert shows(readout(slider), value), f"eps readout {readout(slider)!r}, wanted {value}"
-    assert "Traceback" not in output.inner_text()
+    box, old_text = slider.locator(".widget-readout"), readout(slider)
+    with nb.redraw("eps"):
+        box.fill(str(value))
+        box.press("Enter")
+
+    nb.screenshot(f"{nb.path.stem}-infeasible")
     assert nb.errors() == []
+    text = nb.widget_output("eps").inner_text()
+    assert re.search(r"^\s*Infeasible", text, re.MULTILINE), f"no 'Infeasible...' line in {text!r}"
+    assert "Traceback" not in text
+    assert shows(readout(slider), value), f"eps readout {readout(slider)!r}, wanted {value}"
+
+    with nb.redraw("eps"):  # back to the feasible value, so test order does not matter
+        box.fill(old_text)
+        box.press("Enter")
+    assert nb.errors() == [] and len(figures(nb, "eps")) == 1
