@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv lab test test-lib test-notebooks figures bench clean
+.PHONY: venv lab test test-browser figures bench clean
 
 venv: $(STAMP)
 
@@ -23,6 +23,10 @@ lab: venv
 test: venv
 	CSLQR_FAST=1 MPLBACKEND=Agg $(PY) -m pytest -q tests
 	CSLQR_FAST=1 MPLBACKEND=Agg $(PY) -m pytest -q --nbmake --nbmake-timeout=300 notebooks
+
+# Widget notebooks driven in JupyterLab + headless Chromium (apt-get install chromium); tests/browser/README.md
+test-browser: venv
+	CSLQR_FAST=1 $(PY) -m pytest -m browser -v tests/browser
 
 figures: venv
 	MPLBACKEND=Agg $(PY) -m cslqr_lib figures --out figures
