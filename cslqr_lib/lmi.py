@@ -79,7 +79,10 @@ def synthesize_lmi(prob, L, uncertainty, gamma, tau, paper_l1=False, solver="CLA
     J = cp.norm(cp.hstack([cp.vec(Qh @ P, order="F") for P in Px]
                           + [cp.vec(Rh @ P, order="F") for P in Pu]))
     problem = cp.Problem(cp.Minimize(J), cons)
-    problem.solve(solver=solver)
+    try:
+        problem.solve(solver=solver)
+    except cp.error.SolverError as exc:
+        raise SolverFailedError(f"{solver} failed on the LMI formulation of (3.6): {exc}") from None
     if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
         raise _Infeasible(problem.status)
     if problem.status != cp.OPTIMAL and not (accept_inaccurate and problem.status == cp.OPTIMAL_INACCURATE):

@@ -18,10 +18,10 @@ from .program import N_TAIL_CUTS
 
 SOLVER_CHAIN = (
     ("CLARABEL", {}),
-    ("CLARABEL", dict(tol_gap_abs=1e-7, tol_gap_rel=1e-7, tol_feas=1e-7, max_iter=400)),
+    ("CLARABEL", dict(max_step_fraction=0.9, max_iter=400)),   # helps where default steps stall
     ("SCS", dict(eps_abs=1e-8, eps_rel=1e-8, max_iters=200000)),
 )
-FEAS_TOL = 1e-6
+FEAS_TOL = 1e-9      # the solver works with a 1e-7 margin (synthesis.MARGIN)
 
 
 class _Infeasible(Exception):
@@ -191,7 +191,14 @@ def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-
     try:
         for round_ in range(max_rounds):
             set_cut_values(prog, eA2, eB2)
-            solve_once(prog, solver)
+            try:
+                solve_once(prog, solver)
+            except _Infeasible:
+                if has_p1 and level is not None and prog.par["p1"].value < p1_nominal:
+                    # Only the shrunk level is infeasible: that proves nothing about the problem.
+                    raise SolverFailedError("the H-infinity level had to be shrunk below the "
+                                            "requested one and became infeasible") from None
+                raise
             n_solves += 1
             phi_x, phi_u, V, s = responses_from(prog, A, B)
             if checks(phi_x, phi_u, V) > FEAS_TOL:

@@ -14,8 +14,10 @@ from .program import Structure, get_program
 from .solve import _Infeasible, solve_with_cuts
 from .systems import Uncertainty
 
+MARGIN = 1e-7         # relative margin on b and tau handed to the solver (see _Setup)
 S_MAX = 1e6            # free gamma: s = 1/(1-gamma) <= S_MAX, i.e. gamma <= 1 - 1e-6
 TAU_GRID = (0.01, 0.05, 0.13, 0.27, 0.45, 0.65, 0.85)   # fractions of [tau_min, 1)
+TAU_NEAR = (1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3)          # tried when the grid finds nothing
 SEARCH = dict(rtol=1e-3, max_rounds=6, accept_best=True)   # loose solves while searching tau
 GOLDEN = (math.sqrt(5) - 1) / 2
 
@@ -95,7 +97,9 @@ class _Setup:
         P["A"].value, P["B"].value = prob.system.A, prob.system.B
         P["Qh"].value, P["Rh"].value = _sqrt_psd(prob.Q), _sqrt_psd(prob.R)
         P["X0"].value = np.kron(np.eye(L), prob.x0[:, None])
-        P["b_x"].value, P["b_u"].value = prob.X.b, self.b_u
+        # The solver sees a hair of margin so that the returned point meets the exact
+        # constraints despite interior-point tolerances (checked without slack afterwards).
+        P["b_x"].value, P["b_u"].value = prob.X.b * (1 - MARGIN), self.b_u * (1 - MARGIN)
         P["sigma"].value = self.sigma_w
         self.m0 = max(self.sigma_w, float(np.max(np.abs(prob.x0))))
         if robust:
@@ -107,7 +111,7 @@ class _Setup:
         if sigma is not None:
             P["sigma"].value = sigma
         if self.structure.robust:
-            P["tau"].value = tau
+            P["tau"].value = tau * (1 - MARGIN)
 
     def set_gamma(self, gamma):
         """``None``: free gamma; a number: fixed."""
@@ -263,6 +267,11 @@ def _optimise_tau(setup, gamma, sigma_eta, solver):
 
     grid = [tau_min + (1 - tau_min) * g for g in TAU_GRID]
     vals = [f(t) for t in grid]
+    if not np.isfinite(min(vals)):
+        # Near the feasibility boundary the feasible window of tau can sit just above tau_min,
+        # inside the first grid step: look there before declaring infeasibility.
+        near = [tau_min + (1 - tau_min) * g for g in TAU_NEAR]
+        grid, vals = near + grid, [f(t) for t in near] + vals
     i = int(np.argmin(vals))
     if not np.isfinite(vals[i]):
         raise _diagnose(setup, tau=None, gamma=gamma, tau_min=tau_min)
@@ -340,11 +349,14 @@ def smallest_tau(prob, uncertainty, L, paper_l1=False):
     p, A, B, eA, eB = _TAU_PROGRAMS[key]
     A.value, B.value = prob.system.A, prob.system.B
     eA.value, eB.value = uncertainty.eps_A_inf, uncertainty.eps_B_inf
-    p.solve(solver="CLARABEL")
-    if p.status != "optimal":
-        from .errors import SolverFailedError
-        raise SolverFailedError(f"smallest_tau LP ended with status {p.status}")
-    return float(p.value)
+    for name in ("CLARABEL", "SCS"):
+        try:
+            p.solve(solver=name)
+        except cp.error.SolverError:
+            continue
+        if p.status == cp.OPTIMAL:
+            return float(p.value)
+    raise SolverFailedError(f"the smallest_tau LP failed (last status {p.status})")
 
 
 def _diagnose(setup, tau, gamma, tau_min=None):

@@ -174,3 +174,15 @@ def test_cuts_with_unequal_eps_match_lmi(di_prob):
     g = np.sqrt(2) * cl.hinf_norm(np.concatenate([0.03 * px, 0.01 * pu], axis=1)) + np.linalg.norm(V, 2)
     free = cl.synthesize(prob, L=10, uncertainty=unc, tau=0.5)
     assert free.bound == pytest.approx(J / (1 - g), rel=1e-3)
+
+
+def test_narrow_tau_window_near_tau_min_is_found():
+    """Regression (figures engineer): the feasible tau window can sit inside the first grid step."""
+    unc = cl.Uncertainty.uniform(0.0082)
+    est = cl.perturb(cl.double_integrator(), unc, rng=np.random.default_rng(0))
+    prob = cl.ConstrainedLQR(system=est, Q=np.eye(2), R=np.eye(1), X=cl.Polytope.box(2, 8.0),
+                             U=cl.Polytope.box(1, 4.0), x0=np.zeros(2), sigma_w=0.1)
+    res = cl.synthesize(prob, 15, uncertainty=unc, sigma_eta=0.5)
+    tau_min = cl.smallest_tau(prob, unc, 15)
+    assert tau_min < res.tau < tau_min + 0.002
+    assert res.l1 <= res.tau * (1 + 1e-9)
