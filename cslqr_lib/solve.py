@@ -21,7 +21,7 @@ SOLVER_CHAIN = (
     ("CLARABEL", dict(max_step_fraction=0.9, max_iter=400)),   # helps where default steps stall
     ("SCS", dict(eps_abs=1e-8, eps_rel=1e-8, max_iters=200000)),
 )
-FEAS_TOL = 1e-9      # the solver works with a 1e-7 margin (synthesis.MARGIN)
+FEAS_TOL = 1e-8      # normalised; the solver works with a 1e-6 margin (synthesis.MARGIN)
 
 
 class _Infeasible(Exception):

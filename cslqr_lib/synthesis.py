@@ -14,7 +14,7 @@ from .program import Structure, get_program
 from .solve import _Infeasible, solve_with_cuts
 from .systems import Uncertainty
 
-MARGIN = 1e-7         # relative margin on b and tau handed to the solver (see _Setup)
+MARGIN = 1e-6         # relative margin on b and tau handed to the solver (see _Setup)
 S_MAX = 1e6            # free gamma: s = 1/(1-gamma) <= S_MAX, i.e. gamma <= 1 - 1e-6
 TAU_GRID = (0.01, 0.05, 0.13, 0.27, 0.45, 0.65, 0.85)   # fractions of [tau_min, 1)
 TAU_NEAR = (1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3)          # tried when the grid finds nothing
