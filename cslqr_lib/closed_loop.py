@@ -26,7 +26,8 @@ from .systems import LinearSystem
 
 @dataclass(frozen=True)
 class ClosedLoop:
-    """Matrices of the closed loop described in the module docstring."""
+    """Matrices of the closed loop described in the module docstring: ``A_cl`` (N, N),
+    ``B_w`` (N, n), ``B_eta`` (N, d), ``C_x`` (n, N), ``C_u`` (d, N)."""
 
     A_cl: np.ndarray    # (N, N), N = n + controller order
     B_w: np.ndarray     # (N, n)
@@ -114,6 +115,8 @@ def true_cost(controller, system, Q, R, method="lyapunov", tol=1e-13, max_taps=2
     controller : SLSController, SynthesisResult or static gain (d, n)
     system : LinearSystem
     Q : (n, n), R : (d, d)
+    method : "lyapunov" or "impulse";  tol : relative tail tolerance (impulse)
+    max_taps : int, cap on the impulse sum
     """
     cl = closed_loop(controller, system)
     n, d = system.n, system.d
@@ -145,13 +148,20 @@ def true_cost(controller, system, Q, R, method="lyapunov", tol=1e-13, max_taps=2
                      "use method='lyapunov'")
 
 
-def _truncated_impulse(A, B, C, D, tol):
+def impulse_with_tail(A, B, C, D, tol):
     """Taps ``D, C B, C A B, ..., C A^(N-1) B`` with ``N`` the first power where
     ``||A^N||_2`` and ``||A^N||_inf`` are both ``<= tol``, and bounds on the
     2-norm and inf-norm sums of the omitted taps ``C A^j B``, ``j >= N``:
     ``C A^(i + mN) B = (C A^i) (A^N)^m B`` gives
     ``sum <= (sum_i ||C A^i||) ||B|| a / (1 - a)`` with ``a = ||A^N||`` (each norm).
-    Returns (taps (N + 1, p, m), tail_2, tail_inf)."""
+    Used for certified truncations of infinite sums over a stable impulse response.
+
+    Parameters
+    ----------
+    A : (N, N) stable;  B : (N, m);  C : (p, N);  D : (p, m);  tol : float, truncation level
+
+    Returns (taps (N + 1, p, m), tail_2, tail_inf).
+    """
     taps, CA = [D], [C]
     S, Ak = B, np.eye(A.shape[0])
     while True:
@@ -182,7 +192,7 @@ def controller_norms(controller, n, d, tol=1e-12):
         return float(np.linalg.norm(D_K, 2)), float(np.abs(D_K).sum(axis=1).max())
     if np.max(np.abs(np.linalg.eigvals(A_K))) >= 1:
         return math.inf, math.inf
-    taps, tail_2, tail_inf = _truncated_impulse(A_K, B_K, C_K, D_K, tol)
+    taps, tail_2, tail_inf = impulse_with_tail(A_K, B_K, C_K, D_K, tol)
     # ||z^-1 K||_Hinf = ||K||_Hinf, so the D tap may sit at index 0 of hinf_bounds' taps.
     hinf = hinf_bounds(taps, rtol=1e-4)[1] + tail_2
     l1 = float(np.abs(taps).sum(axis=(0, 2)).max()) + tail_inf
@@ -191,7 +201,12 @@ def controller_norms(controller, n, d, tol=1e-12):
 
 def lqr_cost(system, Q, R):
     """The unconstrained infinite-horizon LQR cost ``sqrt(tr P)`` (P from the DARE):
-    a lower bound on ``J_star`` of (2.1) for any constraint sets."""
+    a lower bound on ``J_star`` of (2.1) for any constraint sets.
+
+    Parameters
+    ----------
+    system : LinearSystem;  Q : (n, n);  R : (d, d)
+    """
     Q = as_matrix(Q, "Q", (system.n, system.n))
     R = as_matrix(R, "R", (system.d, system.d))
     P = solve_discrete_are(system.A, system.B, Q, R)

@@ -6,12 +6,12 @@ and a true system ``A* = A_hat + Delta_A``, ``B* = B_hat + Delta_B``,
     [zI - A*, -B*] [Phi_x; Phi_u] = I + delta_L,
     delta_L = -(z^-L V + Delta_A Phi_x + Delta_B Phi_u),
 
-so the true closed loop is ``[Phi_x; Phi_u] (I + delta_L)^{-1}`` (eq. 2.3 and
-the proof of Proposition A.6). (For FIR taps ``z Phi_x - A Phi_x - B Phi_u =
-I - z^-L V`` with ``V = A Phi_x(L) + B Phi_u(L)``; the FIR-tail identity of
-Appendix A and the constraint of the FIR problem there print ``+ z^-L V``.) The paper writes ``Delta_hat`` with the other sign
-convention for the model error; the norms of ``delta_L`` over a symmetric error
-set are unaffected.
+so the true closed loop is ``[Phi_x; Phi_u] (I + delta_L)^{-1}`` ((3.1) and the
+FIR version of Theorem 3.1 in Appendix A). For FIR taps
+``z Phi_x - A Phi_x - B Phi_u = I - z^-L V`` with ``V = A Phi_x(L) + B Phi_u(L)``;
+the FIR-tail identity of Appendix A and the FIR problem there print ``+ z^-L V``.
+The paper's ``Delta_hat`` has the other sign for the model error; norms of
+``delta_L`` over a symmetric error set are unaffected.
 """
 import numpy as np
 
@@ -21,7 +21,10 @@ from .systems import LinearSystem, Uncertainty
 
 
 def delta_taps(phi_x, phi_u, V, Delta_A, Delta_B):
-    """Taps of ``delta_L`` (L, n, n): ``-(Delta_A Phi_x(t) + Delta_B Phi_u(t))``, minus ``V`` at ``t = L``."""
+    """Taps of the error system ``delta_L`` of Section 3.2 (module docstring), shape (L, n, n):
+    ``-(Delta_A Phi_x(t) + Delta_B Phi_u(t))``, minus ``V`` at ``t = L``.
+
+    phi_x (L, n, n), phi_u (L, d, n), V (n, n) or None, Delta_A (n, n), Delta_B (n, d)."""
     phi_x, phi_u = np.asarray(phi_x, float), np.asarray(phi_u, float)
     n = phi_x.shape[1]
     Delta_A = as_matrix(Delta_A, "Delta_A", (n, n))
@@ -33,8 +36,8 @@ def delta_taps(phi_x, phi_u, V, Delta_A, Delta_B):
 
 
 def realised_norms(phi_x, phi_u, V, Delta_A, Delta_B):
-    """``(||delta_L||_L1, ||delta_L||_Hinf)`` for one model error (both exact up to the
-    certified H-infinity bracket, which returns its upper end)."""
+    """``(||delta_L||_L1, ||delta_L||_Hinf)`` for one model error: the quantities that (3.3)
+    bounds (L1 exact; H-infinity as the upper end of the certified bracket of ``hinf_bounds``)."""
     D = delta_taps(phi_x, phi_u, V, Delta_A, Delta_B)
     return l1_norm(D), hinf_bounds(D)[1]
 
@@ -69,7 +72,8 @@ def true_response(phi_x, phi_u, V, Delta_A, Delta_B, T):
 
 
 def in_budget(Delta_A, Delta_B, uncertainty, rtol=1e-9):
-    """True when ``||Delta_A||_p <= eps_A_p`` and ``||Delta_B||_p <= eps_B_p`` for p = 2, inf."""
+    """True when ``||Delta_A||_p <= eps_A_p`` and ``||Delta_B||_p <= eps_B_p`` for p = 2, inf
+    (the error budget of Section 1)."""
     u = uncertainty
     ok = (np.linalg.norm(Delta_A, 2) <= u.eps_A_2 * (1 + rtol) + 1e-15,
           np.linalg.norm(Delta_A, np.inf) <= u.eps_A_inf * (1 + rtol) + 1e-15,
@@ -130,5 +134,5 @@ def vertex_errors(n, d, uncertainty):
 
 
 def shifted(system, Delta_A, Delta_B):
-    """The system ``(A + Delta_A, B + Delta_B)``."""
+    """The true system ``(A + Delta_A, B + Delta_B)`` for a model error (Section 3.2)."""
     return LinearSystem(system.A + Delta_A, system.B + Delta_B)

@@ -29,6 +29,7 @@ import cvxpy as cp
 import numpy as np
 
 from . import constraints as cons
+from ._validate import as_positive_int, as_unit_interval
 from .errors import InfeasibleError, SolverFailedError
 from .norms import freq_response, hinf_bounds, sigma_on_grid, stack_taps
 from .problem import ConstrainedLQR
@@ -213,7 +214,11 @@ def _solve_at_tau(prog, prob, unc, tau, paper_l1, max_rounds=30):
         try:
             prog.problem.solve(solver="CLARABEL")
         except cp.error.SolverError:
-            prog.problem.solve(solver="SCS", eps_abs=1e-9, eps_rel=1e-9, max_iters=100000)
+            try:
+                prog.problem.solve(solver="SCS", eps_abs=1e-9, eps_rel=1e-9, max_iters=100000)
+            except cp.error.SolverError as exc:
+                raise SolverFailedError(f"largest_sigma_eta: Clarabel and SCS failed at "
+                                        f"tau = {tau:g}: {exc}") from None
         if prog.problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
             return None
         if prog.problem.status != cp.OPTIMAL:
@@ -274,6 +279,7 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
     if np.any(prob.x0 != 0):
         raise ValueError(f"largest_sigma_eta needs x0 = 0 (the homogeneity argument), got "
                          f"x0 = {prob.x0}; use prob.replace(x0=np.zeros({prob.n}))")
+    L = as_positive_int(L, "L")
     if uncertainty.is_zero:
         raise ValueError("uncertainty is zero: pass a positive eps (the robust problem (3.6))")
     prog = _program(prob, L, paper_l1)
@@ -296,7 +302,7 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
         return evals[t]
 
     if tau is not None:
-        f(float(tau))
+        f(as_unit_interval(tau, "tau"))
     else:
         tau_min = smallest_tau(prob, uncertainty, L, paper_l1)
         if tau_min >= 1:

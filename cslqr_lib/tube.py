@@ -114,7 +114,8 @@ def worst_case_disturbance(taps, F_j, k, sigma_w, maximise=True):
 
 
 def box_rows(F):
-    """For each coordinate ``i``, the rows of ``F`` equal to ``+e_i`` and ``-e_i`` (or ``None``).
+    """For each coordinate ``i``, the rows of ``F`` equal to ``+e_i`` and ``-e_i`` (or ``None``):
+    which rows of a box polytope ``{F x <= b}`` of (2.1) bound coordinate ``i``.
 
     Returns a list of ``(plus_row, minus_row)`` of length ``F.shape[1]``; used to
     draw constraint lines of a box next to a coordinate's tube.

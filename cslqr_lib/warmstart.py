@@ -27,11 +27,15 @@ the constant radii ``r_x, r_u`` replaced by a per-step bound ``beta_t >= ||w_hat
   ``F_j Phi_x[t,0] x0 + sum_{s>=1} beta_s ||F_j Phi_x[t,s]||_1 <= b_j`` for the states
   ``t = 1..H`` and inputs ``t = 0..H-1``, and the terminal condition ``X_H <= r_T``.
 
+The program bounds ``||F_j Phi||_1`` by ``(|F_j| |Phi|) 1`` (exact for boxes, conservative
+otherwise); :func:`certify` re-checks with the exact norms.
+
 For fixed ``beta`` all of this is convex (an SOCP with the LQR-type objective
 ``sum_t |Q^1/2 x_bar_t|^2 + |R^1/2 u_bar_t|^2 + sigma_w^2 ||disturbance response||_F^2``).
 ``beta`` starts at Appendix B's constant bound ``sigma_w + eps_A r_x + eps_B r_u``
 (valid because the constraints keep ``x in X``, ``u in U``) and is then replaced by
-the bound the current solution certifies; each iterate stays feasible for the
+the tightest tube the current solution certifies (:func:`tightest_tube`, one forward
+pass, exact by causality); each iterate stays feasible for the
 next problem, so the tube shrinks monotonically (a fixed-point iteration). The
 terminal condition is enforced with a penalised slack until it can be met; the
 returned design has zero slack and is re-checked in numpy.
@@ -162,41 +166,40 @@ class _Program:
         P = self.par = dict(
             A=cp.Parameter((n, n)), B=cp.Parameter((n, d)),
             Kx=cp.Parameter(((H + 1) * n, H + 1)), Ku=cp.Parameter((H * n, H)),
+            Kx_cost=cp.Parameter(((H + 1) * n, H + 1)), Ku_cost=cp.Parameter((H * n, H)),
             beta=cp.Parameter(H, nonneg=True), eA=cp.Parameter(nonneg=True),
             eB=cp.Parameter(nonneg=True), sigma=cp.Parameter(nonneg=True),
-            sigma2=cp.Parameter(nonneg=True), r_T=cp.Parameter(nonneg=True),
+            noise_weight=cp.Parameter(nonneg=True), r_T=cp.Parameter(nonneg=True),
             b_x=cp.Parameter(F_x.shape[0]), b_u=cp.Parameter(F_u.shape[0]),
         )
         self.Xs = [cp.Variable((n, (H + 1 - s) * n)) for s in range(H)]
         self.Us = [cp.Variable((d, (H - s) * n)) for s in range(H)]
         cons = []
-
-        def l1_rows(G, T):
-            """(rows, T) with entry [j, t] >= ||row j of tap t of G||_1."""
-            S = cp.Variable(G.shape, nonneg=True)
-            cons.extend([S >= G, S >= -G])
-            return S @ np.kron(np.eye(T), np.ones((n, 1)))
-
         xb = self.Xs[0] @ P["Kx"]            # (n, H+1): x_bar_t = Phi_x[t,0] x0
         ub = self.Us[0] @ P["Ku"]            # (d, H)
-        fams = {"Fx": (F_x, F_x @ xb, True), "Ix": (np.eye(n), cp.abs(xb), True),
-                "Fu": (F_u, F_u @ ub, False), "Iu": (np.eye(d), cp.abs(ub), False)}
+        # Row l1 norms ||F_j Phi||_1 <= (|F| |Phi|) 1: one abs slack per response column s,
+        # shared by the polytope rows and the l_inf bounds (exact for boxes, sound always).
+        fams = {"Fx": (np.abs(F_x), F_x @ xb, True), "Ix": (np.eye(n), cp.abs(xb), True),
+                "Fu": (np.abs(F_u), F_u @ ub, False), "Iu": (np.eye(d), cp.abs(ub), False)}
         total = {k: v[1] for k, v in fams.items()}
-        cost = cp.sum_squares(Q_half @ xb) + cp.sum_squares(R_half @ ub)
+        cost = (cp.sum_squares(Q_half @ self.Xs[0] @ P["Kx_cost"])
+                + cp.sum_squares(R_half @ self.Us[0] @ P["Ku_cost"]))
         for s in range(H):
             Xs, Us = self.Xs[s], self.Us[s]
             cons.append(Xs[:, :n] == np.eye(n))
             cons.append(Xs[:, n:] == P["A"] @ Xs[:, :-n] + P["B"] @ Us)
             if s == 0:
                 continue
-            cost = cost + P["sigma2"] * (cp.sum_squares(Q_half @ Xs) + cp.sum_squares(R_half @ Us))
-            for k, (F, _, on_x) in fams.items():
-                Y, T = (Xs, H + 1 - s) if on_x else (Us, H - s)
-                r = l1_rows(F @ Y, T)
-                total[k] = total[k] + P["beta"][s - 1] * cp.hstack([np.zeros((F.shape[0], s)), r])
+            cost = cost + P["noise_weight"] * (cp.sum_squares(Q_half @ Xs) + cp.sum_squares(R_half @ Us))
+            Sx, Su = cp.Variable(Xs.shape, nonneg=True), cp.Variable(Us.shape, nonneg=True)
+            cons += [Sx >= Xs, Sx >= -Xs, Su >= Us, Su >= -Us]
+            for k, (absF, _, on_x) in fams.items():
+                S, T = (Sx, H + 1 - s) if on_x else (Su, H - s)
+                r = absF @ S @ np.kron(np.eye(T), np.ones((n, 1)))     # (rows, T)
+                total[k] = total[k] + P["beta"][s - 1] * cp.hstack([np.zeros((absF.shape[0], s)), r])
         for k in ("Fx", "Ix"):      # x_H also carries w_hat_H through Phi_x[H,H] = I
-            F = fams[k][0]
-            last = np.hstack([np.zeros((F.shape[0], H)), np.abs(F).sum(axis=1, keepdims=True)])
+            absF = fams[k][0]
+            last = np.hstack([np.zeros((absF.shape[0], H)), absF.sum(axis=1, keepdims=True)])
             total[k] = total[k] + P["beta"][H - 1] * last
         cons.append(total["Fx"][:, 1:] <= P["b_x"][:, None] @ np.ones((1, H)))
         cons.append(total["Fu"] <= P["b_u"][:, None] @ np.ones((1, H)))
@@ -236,7 +239,9 @@ def _bounds(phi_x, phi_u, x0, beta):
 
 
 def warm_start(prob, uncertainty, H=20, terminal_radius=None, max_iter=30, tol=1e-3):
-    """Design the finite-horizon robust warm-start controller (module docstring).
+    """Design the finite-horizon robust warm-start controller: the finite-horizon form of
+    Appendix B's additive reduction (Theorem B.1) with per-step tube bounds and the robust
+    constraints of Proposition 2.1 (derivation in the module docstring).
 
     Parameters
     ----------
@@ -274,7 +279,9 @@ def warm_start(prob, uncertainty, H=20, terminal_radius=None, max_iter=30, tol=1
     P["Kx"].value = np.kron(np.eye(H + 1), x0[:, None])
     P["Ku"].value = np.kron(np.eye(H), x0[:, None])
     P["eA"].value, P["eB"].value, P["sigma"].value = eA, eB, prob.sigma_w
-    P["sigma2"].value = prob.sigma_w ** 2
+    scale = 1.0 / (1.0 + float(np.max(np.abs(x0))))          # keeps the objective O(1)
+    P["Kx_cost"].value, P["Ku_cost"].value = scale * P["Kx"].value, scale * P["Ku"].value
+    P["noise_weight"].value = (scale * prob.sigma_w) ** 2
     P["r_T"].value = terminal_radius * (1 - MARGIN)
     P["b_x"].value = prob.X.b * (1 - MARGIN)
     P["b_u"].value = prob.U.b * (1 - MARGIN)
@@ -309,8 +316,8 @@ def warm_start(prob, uncertainty, H=20, terminal_radius=None, max_iter=30, tol=1
 def _solve(problem):
     """Solve through Clarabel, then looser Clarabel, then SCS. Inaccurate answers are
     accepted: every design is certified in numpy afterwards (:func:`certify`)."""
-    for name, opts in (("CLARABEL", {}),
-                       ("CLARABEL", dict(tol_gap_abs=1e-6, tol_gap_rel=1e-6, tol_feas=1e-7)),
+    for name, opts in (("CLARABEL", dict(max_step_fraction=0.9)),   # default steps stall here
+                       ("CLARABEL", dict(static_regularization_constant=1e-7)),
                        ("SCS", dict(eps_abs=1e-7, eps_rel=1e-7, max_iters=100000))):
         try:
             with warnings.catch_warnings():

@@ -1,0 +1,347 @@
+"""NOTES erratum 1, demonstrated: the L1 robustness bound printed in (3.2)/(3.3),
+``||Delta_hat||_L1 <= ||[eps_A Phi_x; eps_B Phi_u]||_L1`` (a *max* over the two
+blocks), against the sound bound ``eps_A ||Phi_x||_L1 + eps_B ||Phi_u||_L1``.
+
+* :func:`compare_l1`: printed, sound and the largest ``||delta_L||_L1`` actually
+  reached by a model error in the budget (exact, over the vertex errors).
+* :func:`feasibility_limit`: the largest eps at which (3.6) can be feasible under
+  each bound (the smallest achievable L1 term must stay below 1).
+* :func:`margins` / :func:`search_violation`: the exact worst case of a
+  controller on true systems in the eps-ball, against the constraints ``b`` and
+  against the tightened tube ``G^tau`` of Theorem 3.1, searched over vertex,
+  random and optimised model errors.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bruteforce import exact_worst_case
+from .constraints import l1_robustness, tightening
+from .delta import realised_norms, shifted, vertex_errors
+from .synthesis import SynthesisResult, smallest_tau
+from .systems import Uncertainty, perturb, sample_in_uncertainty
+from .tube import worst_case_tube
+
+
+@dataclass
+class L1Comparison:
+    """The two bounds on ``||delta_L||_L1`` and the exact worst case over the budget.
+
+    printed : ``||[eA Phi_x; eB Phi_u]||_L1 + ||V||_inf`` (eq. 3.3 as printed)
+    sound : ``eA ||Phi_x||_L1 + eB ||Phi_u||_L1 + ||V||_inf``
+    realised : ``max ||delta_L||_L1`` over model errors in the budget
+    worst_error : the maximising ``(Delta_A, Delta_B)``
+    """
+
+    printed: float
+    sound: float
+    realised: float
+    worst_error: tuple
+
+    @property
+    def printed_is_violated(self):
+        """True when some model error in the budget exceeds the printed bound."""
+        return self.realised > self.printed * (1 + 1e-9)
+
+
+def compare_l1(phi_x, phi_u, V, uncertainty):
+    """Printed vs sound L1 bound and the realised worst case (NOTES erratum 1).
+
+    ``realised`` maximises the exact ``||delta_L||_L1`` over :func:`cslqr_lib.delta.vertex_errors`,
+    which contain a maximiser over the whole budget when ``eps_2 >= eps_inf``.
+
+    Parameters
+    ----------
+    phi_x : (L, n, n), phi_u : (L, d, n), V : (n, n) or None, uncertainty : Uncertainty
+    """
+    if not isinstance(uncertainty, Uncertainty):
+        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    u = uncertainty
+    printed = l1_robustness(phi_x, phi_u, V, u.eps_A_inf, u.eps_B_inf, paper_l1=True)
+    sound = l1_robustness(phi_x, phi_u, V, u.eps_A_inf, u.eps_B_inf, paper_l1=False)
+    n, d = np.shape(phi_x)[1], np.shape(phi_u)[1]
+    best, arg = -np.inf, None
+    for dA, dB in vertex_errors(n, d, u):
+        val = realised_norms(phi_x, phi_u, V, dA, dB)[0]
+        if val > best:
+            best, arg = val, (dA, dB)
+    return L1Comparison(printed, sound, float(best), arg)
+
+
+def design_at(prob, eps, seed=None):
+    """The design model at budget ``eps``: ``prob.system`` itself (``seed=None``) or the
+    estimate ``perturb(prob.system, Uncertainty.uniform(eps), rng=seed)`` (one error
+    direction, scaled with eps)."""
+    if seed is None:
+        return prob.system
+    return perturb(prob.system, Uncertainty.uniform(float(eps)), rng=np.random.default_rng(seed))
+
+
+def smallest_tau_curve(prob, L, eps_grid, paper_l1=False, seed=None):
+    """``smallest_tau`` of (3.6) at each eps of ``eps_grid`` for the design model
+    :func:`design_at` ``(prob, eps, seed)``. Returns (len(eps_grid),)."""
+    out = []
+    for eps in eps_grid:
+        unc = Uncertainty.uniform(float(eps))
+        out.append(smallest_tau(prob.replace(system=design_at(prob, eps, seed)), unc, L, paper_l1))
+    return np.array(out)
+
+
+def feasibility_limit(prob, L, paper_l1=False, seed=None, eps_hi=0.25, tol=1e-4, family="L1"):
+    """Largest eps (bisection) at which one family of (3.6) can still be met, whatever the
+    constraint sets: ``family="L1"``: ``smallest_tau < 1`` under the printed
+    (``paper_l1=True``) or the sound bound; ``family="Hinf"``: ``smallest_gamma < 1``
+    (independent of ``paper_l1``). Beyond the smaller of the two, (3.6) is infeasible.
+
+    The design model at each eps is :func:`design_at` ``(prob, eps, seed)``.
+    Raises ``ValueError`` if ``eps_hi`` is still feasible.
+    """
+    if family not in ("L1", "Hinf"):
+        raise ValueError(f"family must be 'L1' or 'Hinf', got {family!r}")
+
+    def feasible(eps):
+        if family == "L1":
+            return smallest_tau_curve(prob, L, [eps], paper_l1, seed)[0] < 1
+        unc = Uncertainty.uniform(float(eps))
+        return smallest_gamma(prob.replace(system=design_at(prob, eps, seed)), unc, L) < 1
+
+    if feasible(eps_hi):
+        raise ValueError(f"eps_hi = {eps_hi} is still feasible; pass a larger eps_hi")
+    lo, hi = 0.0, float(eps_hi)
+    while hi - lo > tol:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+    return lo
+
+
+def smallest_gamma(prob, uncertainty, L, solver="CLARABEL"):
+    """The smallest H-infinity term ``sqrt2 ||[eA2 Phi_x; eB2 Phi_u]||_Hinf + ||V||_2`` of (3.6)
+    over all FIR responses of length ``L`` (dynamics (3.4) only), by the Gram-matrix LMI of
+    Dumitrescu's Theorem 5.8 (:func:`cslqr_lib.lmi.hinf_lmi`). (3.6) needs ``gamma`` above
+    it, so a value ``>= 1`` proves (3.6) infeasible whatever the polytopes and L1 bound."""
+    import cvxpy as cp
+    from .errors import SolverFailedError
+    from .lmi import hinf_lmi
+    A, B, n, d = prob.system.A, prob.system.B, prob.n, prob.d
+    u = uncertainty
+    Px = [cp.Variable((n, n)) for _ in range(L)]
+    Pu = [cp.Variable((d, n)) for _ in range(L)]
+    V = A @ Px[-1] + B @ Pu[-1]
+    h, nu = cp.Variable(nonneg=True), cp.Variable(nonneg=True)
+    cons = [Px[0] == np.eye(n), cp.sigma_max(V) <= nu]
+    cons += [Px[t + 1] == A @ Px[t] + B @ Pu[t] for t in range(L - 1)]
+    cons += hinf_lmi([cp.vstack([u.eps_A_2 * Px[t], u.eps_B_2 * Pu[t]]) for t in range(L)], h, n)
+    problem = cp.Problem(cp.Minimize(np.sqrt(2) * h + nu), cons)
+    problem.solve(solver=solver)
+    if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+        raise SolverFailedError(f"smallest_gamma SDP ended with status {problem.status}")
+    return float(problem.value)
+
+
+@dataclass
+class Margin:
+    """How close a controller comes to failing on one true system.
+
+    utilisation : ``max_{j,k} (max_w F_j x_k) / b_j`` over state and input rows (> 1: violation)
+    tightening_used : ``max_{j, k >= 1}`` of the share of the tightening margin that the model
+        error uses up: ``(exact_j(k) - G_j(k)) / (G^tau_j(k) - G_j(k))`` with ``G`` the
+        Proposition 2.1 value of the design responses and ``G^tau`` the tightened one (and the
+        same for the lower edge). ``> 1``: the true worst case leaves the tube that Theorem
+        3.1's argument claims contains it. (``k = 0`` is left out: ``x_0`` and ``u_0`` do not
+        depend on the model error.)
+    stable : the true closed loop is stable
+    """
+
+    utilisation: float
+    tightening_used: float
+    stable: bool
+
+    @property
+    def violated(self):
+        return (not self.stable) or self.utilisation > 1 + 1e-9
+
+    @property
+    def leaves_tube(self):
+        return (not self.stable) or self.tightening_used > 1 + 1e-9
+
+
+def _share(num, den):
+    """``num / den`` elementwise with ``0/0 = 0`` and ``x/0 = inf`` for ``x > 0``."""
+    num = np.maximum(num, 0.0)
+    out = np.zeros_like(num)
+    pos = den > 1e-14
+    out[pos] = num[pos] / den[pos]
+    out[~pos & (num > 1e-12)] = np.inf
+    return out
+
+
+def margins(res, system, T=300):
+    """Exact worst case of ``res.controller()`` on ``system`` against ``b`` and against
+    the tightened tube of ``res`` (Theorem 3.1 and its FIR version in Appendix A).
+
+    Parameters
+    ----------
+    res : SynthesisResult of the robust problem (3.6) with ``sigma_eta = 0``
+    system : LinearSystem, a true system (e.g. ``res.problem.system`` shifted by an error)
+    T : int, horizon of the exact computation (a certified tail covers the rest)
+
+    Returns
+    -------
+    Margin
+    """
+    if not isinstance(res, SynthesisResult):
+        raise TypeError(f"res must be a SynthesisResult, got {type(res).__name__}")
+    if res.sigma_eta != 0:
+        raise ValueError("margins() checks the robust controller of (3.6); res has "
+                         f"sigma_eta = {res.sigma_eta:g} (use a controller without excitation)")
+    prob = res.problem
+    K = res.controller()
+    c_tau = tightening(res.tau, res.sigma_w_eff, prob.x0)
+    util, used = -np.inf, -np.inf
+    for P, taps, sig, k0 in ((prob.X, res.phi_x, "x", False), (prob.U, res.phi_u, "u", True)):
+        ex = exact_worst_case(system, K, prob.x0, prob.sigma_w, P.F, T=T, signal=sig)
+        if not ex.stable:
+            return Margin(np.inf, np.inf, False)
+        scale = np.maximum(np.abs(P.b), 1e-12)
+        util = max(util, float(np.max(ex.sup / scale)), float(np.max(-ex.inf / scale)))
+        kw = dict(F=P.F, horizon=T)
+        tube = worst_case_tube(taps, prob.x0, res.sigma_w_eff, c_tau=c_tau, tighten_k0=k0, **kw)
+        nom = worst_case_tube(taps, prob.x0, res.sigma_w_eff, **kw)
+        up = _share((ex.upper - nom.upper)[1:], (tube.upper - nom.upper)[1:])
+        lo = _share((nom.lower - ex.lower)[1:], (nom.lower - tube.lower)[1:])
+        used = max(used, float(up.max()), float(lo.max()))
+    return Margin(util, used, True)
+
+
+def tightest_problem(res, T=None):
+    """``res`` with its constraint sets shrunk to what its own tightened tube certifies.
+
+    Each ``b_j`` becomes ``max_k`` of the tightened worst case ``G^tau_j(k)`` of
+    (3.2)/(3.5) (for the input also ``-min_k`` is irrelevant: rows are one-sided), so the
+    same responses stay feasible for (3.6) with every constraint active somewhere. Theorem
+    3.1 (with whichever L1 bound ``res`` was synthesised under) then claims that no true
+    system in the budget pushes ``F_j x_k`` above this ``b_j``. Returns a copy of ``res``
+    whose ``problem`` carries the new polytopes.
+    """
+    import dataclasses
+    from .polytope import Polytope
+    prob = res.problem
+    T = 2 * res.L if T is None else T
+    c_tau = tightening(res.tau, res.sigma_w_eff, prob.x0)
+    b = {}
+    for name, P, taps, k0 in (("X", prob.X, res.phi_x, False), ("U", prob.U, res.phi_u, True)):
+        tube = worst_case_tube(taps, prob.x0, res.sigma_w_eff, F=P.F, c_tau=c_tau, horizon=T,
+                               tighten_k0=k0)
+        b[name] = Polytope(P.F, tube.upper.max(axis=0))
+    if not b["X"].contains(prob.x0):
+        raise ValueError("x0 lies outside the shrunk state set; tightest_problem needs x0 inside")
+    return dataclasses.replace(res, problem=prob.replace(X=b["X"], U=b["U"]))
+
+
+@dataclass
+class SearchReport:
+    """What :func:`search_violation` found.
+
+    n_checked : true systems evaluated
+    best_utilisation, best_error : the largest utilisation and its ``(Delta_A, Delta_B)``
+    best_tightening_used, tightening_error : the largest share of the tightening margin used
+        (> 1: the true worst case left the tube) and its model error
+    by_stage : stage name -> (largest utilisation, largest tightening_used) in that stage
+    l1 : :class:`L1Comparison` of the controller
+    """
+
+    n_checked: int
+    best_utilisation: float
+    best_error: tuple
+    best_tightening_used: float
+    tightening_error: tuple
+    by_stage: dict = field(default_factory=dict)
+    l1: L1Comparison = None
+
+    @property
+    def violation_found(self):
+        return self.best_utilisation > 1 + 1e-9
+
+    @property
+    def tube_exit_found(self):
+        return self.best_tightening_used > 1 + 1e-9
+
+
+def _clip(x, n, d, unc):
+    """Vector -> (Delta_A, Delta_B), each scaled down into the budget when outside it."""
+    out = []
+    for D, e2, ei in ((x[:n * n].reshape(n, n), unc.eps_A_2, unc.eps_A_inf),
+                      (x[n * n:].reshape(n, d), unc.eps_B_2, unc.eps_B_inf)):
+        n2, ni = np.linalg.norm(D, 2), np.linalg.norm(D, np.inf)
+        out.append(D if n2 == 0 else D * min(1.0, e2 / n2, ei / ni))
+    return out[0], out[1]
+
+
+def search_violation(res, uncertainty=None, n_random=200, n_starts=3, maxfev=300, rng=0, T=300):
+    """Search the eps-ball around the design model for a true system on which
+    ``res``'s controller violates a constraint (or leaves its tightened tube).
+
+    Stages: all vertex errors (:func:`cslqr_lib.delta.vertex_errors`); ``n_random``
+    errors on the budget boundary (:func:`cslqr_lib.systems.sample_in_uncertainty`);
+    then Nelder-Mead from the ``n_starts`` best errors so far, maximising the
+    utilisation and, separately, the share of the tightening used. Every candidate is inside the budget
+    and judged by the exact worst case (:func:`margins`), so a reported violation
+    is a real counterexample; finding none is evidence, not proof.
+
+    Parameters
+    ----------
+    res : SynthesisResult (robust, no excitation);  uncertainty : defaults to ``res.uncertainty``
+    n_random, n_starts, maxfev : search effort;  rng : seed;  T : exact horizon
+
+    Returns
+    -------
+    SearchReport
+    """
+    from scipy.optimize import minimize
+
+    unc = res.uncertainty if uncertainty is None else uncertainty
+    if not isinstance(unc, Uncertainty):
+        raise TypeError("pass uncertainty= (res has none: it is not a robust synthesis)")
+    centre = res.problem.system
+    n, d = centre.n, centre.d
+    rng = np.random.default_rng(rng)
+    seen = []                                    # (utilisation, tightening_used, (dA, dB), stage)
+
+    def evaluate(dA, dB, stage):
+        m = margins(res, shifted(centre, dA, dB), T=T)
+        seen.append((m.utilisation, m.tightening_used, (dA, dB), stage))
+        return m
+
+    for dA, dB in vertex_errors(n, d, unc):
+        evaluate(dA, dB, "vertices")
+    for _ in range(int(n_random)):
+        s = sample_in_uncertainty(centre, unc, rng=rng)
+        evaluate(s.A - centre.A, s.B - centre.B, "random")
+    for which in (0, 1):                         # 0: utilisation, 1: tightening used
+        starts = sorted(seen, key=lambda r: -r[which])[:int(n_starts)]
+        for _, _, (dA, dB), _ in starts:
+            x0 = np.concatenate([dA.ravel(), dB.ravel()])
+
+            def f(x):
+                m = evaluate(*_clip(x, n, d, unc), "optimised")
+                val = m.utilisation if which == 0 else m.tightening_used
+                return -min(val, 1e6)
+
+            minimize(f, x0, method="Nelder-Mead",
+                     options=dict(maxfev=int(maxfev), xatol=1e-7, fatol=1e-9,
+                                  initial_simplex=_simplex(x0, unc)))
+    by_stage = {}
+    for u, e, _, stage in seen:
+        bu, be = by_stage.get(stage, (-np.inf, -np.inf))
+        by_stage[stage] = (max(bu, u), max(be, e))
+    bu = max(seen, key=lambda r: r[0])
+    be = max(seen, key=lambda r: r[1])
+    return SearchReport(len(seen), float(bu[0]), bu[2], float(be[1]), be[2], by_stage,
+                        compare_l1(res.phi_x, res.phi_u, res.V, unc))
+
+
+def _simplex(x0, unc):
+    """Initial Nelder-Mead simplex: steps of a quarter of the budget along each entry."""
+    step = 0.25 * max(unc.eps_A_inf, unc.eps_B_inf, 1e-12)
+    pts = [x0] + [x0 + step * e for e in np.eye(x0.size)]
+    return np.array(pts)

@@ -1,0 +1,82 @@
+"""Reproduction of every double-integrator figure of the paper (Section 6).
+
+One module per panel (``fig1a``, ``fig1b``, ``fig2a``, ``fig2b``, ``fig2c``), each with
+``Settings.for_mode(fast)``, ``compute(settings) -> dict of arrays``,
+``plot(data) -> (fig, axes)`` and ``table(data) -> (columns, rows)``;
+:mod:`.design` holds the learning controller shared by 1a and 2a, :mod:`.sweep`
+the joblib/tqdm sweeps, :mod:`.cache` the on-disk cache. Entry points::
+
+    data, info = panel_data("fig2a")        # cached; fast mode follows CSLQR_FAST
+    report = build_all("figures")           # PNG + NPZ + CSV per panel, timings
+
+``python -m cslqr_lib figures [--fast] [--out DIR]`` wraps :func:`build_all`.
+"""
+import importlib
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from .. import config
+from . import cache, style
+
+PANELS = ("fig1a", "fig1b", "fig2a", "fig2b", "fig2c")
+
+
+def panel_module(name):
+    if name not in PANELS:
+        raise ValueError(f"unknown panel {name!r}; choose one of {', '.join(PANELS)}")
+    return importlib.import_module(f"{__name__}.{name}")
+
+
+def panel_settings(name, fast=None):
+    """The settings of ``name`` in fast mode (``fast=True``), paper scale (``False``), or
+    as ``CSLQR_FAST`` says (``None``)."""
+    return panel_module(name).Settings.for_mode(config.FAST if fast is None else fast)
+
+
+def panel_data(name, fast=None, refresh=False, settings=None):
+    """``(data, info)`` of one panel, from the cache when nothing changed (see :mod:`.cache`)."""
+    mod = panel_module(name)
+    s = settings if settings is not None else panel_settings(name, fast)
+    return cache.cached(name, asdict(s), lambda: mod.compute(s), mod.MODULES, refresh)
+
+
+def plot_panel(name, data):
+    """``(fig, axes)`` of panel ``name`` drawn from ``data``."""
+    return panel_module(name).plot(data)
+
+
+def write_panel(name, data, out_dir):
+    """Write ``<name>.png``, ``<name>.npz`` and ``<name>.csv`` to ``out_dir``; returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    mod = panel_module(name)
+    fig, _ = mod.plot(data)
+    paths = [out / f"{name}.png", out / f"{name}.npz", out / f"{name}.csv"]
+    style.save_png(fig, paths[0])
+    np.savez(paths[1], **data)
+    style.write_csv(paths[2], *mod.table(data))
+    return paths
+
+
+def build_all(out_dir, fast=None, names=PANELS, refresh=False, echo=print):
+    """Compute (or load) and write every panel; returns a list of per-panel reports.
+
+    Each report: ``name``, ``seconds`` (this run), ``hit`` (from cache),
+    ``compute_seconds`` (of the stored computation), ``paths``.
+    """
+    report = []
+    t0 = time.perf_counter()
+    for name in names:
+        data, info = panel_data(name, fast, refresh)
+        t = time.perf_counter()
+        paths = write_panel(name, data, out_dir)
+        info = dict(info, name=name, paths=[str(p) for p in paths],
+                    seconds=info["seconds"] + time.perf_counter() - t)
+        report.append(info)
+        echo(f"{name}: {'cached' if info['hit'] else 'computed'} in {info['seconds']:.1f} s "
+             f"(compute {info['compute_seconds']:.1f} s) -> {', '.join(info['paths'])}")
+    echo(f"total {time.perf_counter() - t0:.1f} s ({'fast' if (config.FAST if fast is None else fast) else 'paper'} scale)")
+    return report

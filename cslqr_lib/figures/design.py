@@ -1,0 +1,113 @@
+"""The learning controller of Figures 1a and 2a: why the paper's ``eps = 0.1`` is
+infeasible, the largest feasible ``eps``, and the controller synthesised there.
+
+* The smallest achievable L1 term of (3.6) at ``eps = 0.1`` (:func:`cslqr_lib.smallest_tau`)
+  for the sound and the printed bound, on the true system and on our estimate: (3.6)
+  needs it below 1; and the verdict of :func:`cslqr_lib.synthesize` there (with the
+  printed bound a perturbed estimate can have a smallest tau just below 1, and then
+  the tightening ``tau/(1-tau)`` makes the polytope constraints fail).
+* The largest ``eps`` for which the learning synthesis (3.6) with ``sigma_eta = 0.5`` is
+  feasible at ``x0 = 0`` (bisection on :func:`cslqr_lib.excitation.largest_sigma_eta`;
+  ``x0 = 0`` is the most favourable start for a symmetric polytope, so no initial
+  condition can do better). The estimate is ``estimate(eps, seed)``: one error
+  direction, rescaled with ``eps``.
+* ``eps_fig``: the largest feasible ``eps`` (sound bound) rounded *down* to
+  ``digits`` decimals, and the learning controller synthesised there.
+"""
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+import cslqr_lib as cl
+
+from ..excitation import largest_sigma_eta
+from ..warmstart import handover_radius
+from . import cache, setting
+from .sweep import sweep
+
+
+@dataclass(frozen=True)
+class DesignSettings:
+    sigma_eta: float = 0.5
+    eps_paper: float = 0.1
+    seed: int = 0
+    L: int = setting.L
+    eps_lo: float = 0.001
+    eps_hi: float = 0.05
+    eps_tol: float = 1e-5
+    digits: int = 4
+
+
+def excitation_at(eps, s, paper_l1=False):
+    """Largest feasible ``sigma_eta`` at ``x0 = 0`` on ``estimate(eps, s.seed)`` (``-inf`` if none)."""
+    prob = setting.problem(setting.estimate(eps, s.seed))
+    try:
+        return largest_sigma_eta(prob, setting.uncertainty(eps), s.L, paper_l1).sigma_eta
+    except cl.InfeasibleError:
+        return -math.inf
+
+
+def largest_feasible_eps(s, paper_l1):
+    """Bisection for the largest ``eps`` with ``excitation_at(eps) >= s.sigma_eta``.
+
+    Returns ``(eps, evaluations)``; evaluations is a list of ``(eps, sigma_eta_max)``.
+    """
+    lo, hi = s.eps_lo, s.eps_hi
+    evals = [(lo, excitation_at(lo, s, paper_l1)), (hi, excitation_at(hi, s, paper_l1))]
+    if evals[0][1] < s.sigma_eta or evals[1][1] >= s.sigma_eta:
+        raise cl.InfeasibleError(
+            f"eps search: need feasibility at eps_lo = {lo:g} and infeasibility at "
+            f"eps_hi = {hi:g}, got sigma_eta_max = {evals[0][1]:.3g}, {evals[1][1]:.3g}",
+            family="eps search bracket")
+    while hi - lo > s.eps_tol:
+        mid = 0.5 * (lo + hi)
+        v = excitation_at(mid, s, paper_l1)
+        evals.append((mid, v))
+        lo, hi = (mid, hi) if v >= s.sigma_eta else (lo, mid)
+    return lo, evals
+
+
+def compute(s):
+    """Everything the figures need about the learning design (module docstring)."""
+    est_paper = setting.problem(setting.estimate(s.eps_paper, s.seed))
+    true_prob = setting.problem(setting.true_system())
+    unc_paper = setting.uncertainty(s.eps_paper)
+    paper = {}
+    for bound, pl in (("sound", False), ("printed", True)):
+        paper[f"tau_min_true_{bound}"] = cl.smallest_tau(true_prob, unc_paper, s.L, paper_l1=pl)
+        paper[f"tau_min_{bound}"] = cl.smallest_tau(est_paper, unc_paper, s.L, paper_l1=pl)
+        try:
+            cl.synthesize(est_paper, s.L, uncertainty=unc_paper, sigma_eta=s.sigma_eta, paper_l1=pl)
+            paper[f"verdict_{bound}"] = "feasible"
+        except cl.InfeasibleError as exc:
+            paper[f"verdict_{bound}"] = f"infeasible: {exc.family}"
+    (eps_sound, ev_s), (eps_printed, ev_p) = sweep(
+        largest_feasible_eps, [(s, False), (s, True)], desc="largest feasible eps")
+    scale = 10 ** s.digits
+    eps_fig = math.floor(eps_sound * scale) / scale
+    prob = setting.problem(setting.estimate(eps_fig, s.seed))
+    unc = setting.uncertainty(eps_fig)
+    ex = largest_sigma_eta(prob, unc, s.L)
+    try:                       # optimise (gamma, tau) ...
+        res = cl.synthesize(prob, s.L, uncertainty=unc, sigma_eta=s.sigma_eta)
+        tau_mode = "optimised"
+    except cl.InfeasibleError:  # ... the feasible tau window can be narrower than its grid
+        res = cl.synthesize(prob, s.L, uncertainty=unc, sigma_eta=s.sigma_eta,
+                            tau=min(ex.tau * (1 + 1e-9), 1 - 1e-9))
+        tau_mode = "fixed at the tau of largest_sigma_eta"
+    return dict(
+        **paper,
+        eps_max_sound=eps_sound, eps_max_printed=eps_printed, eps_fig=eps_fig,
+        eps_evals_sound=np.array(ev_s), eps_evals_printed=np.array(ev_p),
+        sigma_eta_max_at_fig=ex.sigma_eta, A_hat=prob.system.A, B_hat=prob.system.B,
+        phi_x=res.phi_x, phi_u=res.phi_u, V=res.V, gamma=res.gamma, tau=res.tau,
+        bound=res.bound, sigma_w_eff=res.sigma_w_eff, tau_mode=tau_mode,
+        r_T=handover_radius(prob, unc, s.sigma_eta),
+    )
+
+
+def learning_design(s=None, refresh=False):
+    """The cached design (shared by Figures 1a and 2a). Returns ``(data, info)``."""
+    s = s or DesignSettings()
+    return cache.cached("design", asdict(s), lambda: compute(s), ["figures.design"], refresh)

@@ -1,0 +1,119 @@
+"""Figure 1a: safe learning trajectories (``sigma_eta = 0.5``) from several initial
+conditions, robust to coarse initial estimates, with the horizon-20 warm start.
+
+The paper's ``eps_inf = 0.1`` is infeasible for (3.6) (the smallest achievable L1
+term is >= 1 for both bounds, :mod:`cslqr_lib.figures.design`); the panel is drawn at
+the largest feasible ``eps`` and says so. Starts with ``||x0||_inf <= r_T`` use the
+learning controller directly; larger ones are first brought into the box of radius
+``r_T`` by :func:`cslqr_lib.warmstart.warm_start` (sound hand-over: see that module).
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import cslqr_lib as cl
+
+from .. import warmstart as ws
+from . import setting, style, trajplot
+from .design import DesignSettings, learning_design
+from .sweep import sweep
+
+X0_PAPER = ((-6.0, 0.0), (5.0, -3.0), (-3.0, 5.0), (4.0, 4.0), (0.4, -0.3))
+X0_FAST = ((-6.0, 0.0), (4.0, 4.0), (0.4, -0.3))
+
+
+@dataclass(frozen=True)
+class Settings:
+    design: DesignSettings = field(default_factory=DesignSettings)
+    x0s: tuple = X0_PAPER
+    H: int = 20                 # warm-start horizon (Section 6)
+    T_learn: int = 80           # steps after the hand-over
+    seed: int = 1               # noise
+
+    @classmethod
+    def for_mode(cls, fast):
+        return cls(x0s=X0_FAST, T_learn=40) if fast else cls()
+
+
+def trajectory(x0, d, s, index):
+    """Simulate one start on the true system (the task of the sweep).
+
+    ``d`` is the design dict. Returns ``(x (T+1, 2), u (T, 1), switch, x_bound)``:
+    ``switch`` is the hand-over step (0 without warm start) and ``x_bound`` the
+    warm start's certified bounds on ``||x_t||_inf`` (empty without).
+    """
+    est = cl.LinearSystem(d["A_hat"], d["B_hat"])
+    unc = setting.uncertainty(float(d["eps_fig"]))
+    learn = cl.SLSController(d["phi_x"], d["phi_u"])
+    sigma_eta, r_T = s.design.sigma_eta, float(d["r_T"])
+    x0 = np.asarray(x0, dtype=float)
+    if np.max(np.abs(x0)) <= r_T:
+        K, switch, x_bound = learn, 0, np.zeros(0)
+    else:
+        warm = ws.warm_start(setting.problem(est, x0), unc, s.H, terminal_radius=r_T)
+        K, switch, x_bound = ws.SwitchedController(warm.controller(), learn), s.H, warm.x_bound
+    T = switch + s.T_learn
+    rng = np.random.default_rng([s.seed, index])
+    w = setting.uniform_noise(rng, T, 2, setting.SIGMA_W)
+    eta = setting.uniform_noise(rng, T, 1, sigma_eta)
+    eta[:switch] = 0.0                       # no excitation during the warm start
+    traj = cl.simulate(setting.true_system(), K, x0, w, eta)
+    return traj.x, traj.u, switch, x_bound
+
+
+def compute(s):
+    d, _ = learning_design(s.design)
+    outs = sweep(trajectory, [(x0, d, s, i) for i, x0 in enumerate(s.x0s)], desc="fig1a starts")
+    T = max(o[0].shape[0] for o in outs)
+    n = len(outs)
+    x = np.full((n, T, 2), np.nan)       # NaN pads runs without warm start (explicit, see `steps`)
+    u = np.full((n, T - 1, 1), np.nan)
+    xb = np.full((n, s.H + 1), np.nan)
+    for i, (xi, ui, sw, b) in enumerate(outs):
+        x[i, :len(xi)], u[i, :len(ui)] = xi, ui
+        xb[i, :len(b)] = b
+    return dict(x=x, u=u, steps=np.array([len(o[1]) for o in outs]),
+                switch=np.array([o[2] for o in outs]), warm_x_bound=xb,
+                x0=np.array(s.x0s), **{k: d[k] for k in (
+                    "eps_fig", "eps_max_sound", "eps_max_printed", "tau_min_sound",
+                    "tau_min_printed", "tau_min_true_sound", "tau_min_true_printed",
+                    "verdict_sound", "verdict_printed", "r_T", "tau", "gamma")},
+                eps_paper=s.design.eps_paper, sigma_eta=s.design.sigma_eta, H=s.H)
+
+
+MODULES = ["figures.fig1a:Settings,compute,trajectory", "figures.design"]
+
+
+def plot(data, axes=None):
+    """Figure 1a (phase plane, zoom after the hand-over, inputs) with the statement
+    that the paper's setting is infeasible. Returns ``(fig, axes)``."""
+    if axes is None:
+        fig, axes = style.new_figure(3, figsize=(15, 4.9))
+    fig = axes[0].figure
+    trajplot.plot_phase(axes[0], data)
+    trajplot.plot_zoom(axes[1], data)
+    trajplot.plot_inputs(axes[2], data)
+    eps = float(data["eps_fig"])
+    fig.suptitle(
+        rf"Fig. 1a: safe learning, $\sigma_\eta={float(data['sigma_eta']):g}$, "
+        rf"$\varepsilon_\infty={eps:g}$ = the largest feasible $\varepsilon$ "
+        rf"({float(data['eps_max_sound']):.5f}, sound bound; printed bound: "
+        rf"{float(data['eps_max_printed']):.5f}), rounded down" "\n"
+        rf"The paper's $\varepsilon_\infty=0.1$ is infeasible for (3.6): smallest achievable "
+        rf"$\tau$ = {float(data['tau_min_true_sound']):.3f} (sound) / "
+        rf"{float(data['tau_min_true_printed']):.3f} (printed) on the true system, "
+        rf"{float(data['tau_min_sound']):.3f} / {float(data['tau_min_printed']):.3f} on our estimate "
+        rf"(needs $<1$); synthesis: {_short(data)} for both bounds", fontsize=9)
+    style.caption(fig, setting.CAPTION + r"; estimate on the $\varepsilon$ budget boundary "
+                  r"(seed 0); uniform noise; learning controller designed at $x_0=0$, "
+                  r"warm start (horizon 20) for $|x_0|_\infty>r_T$")
+    return fig, axes
+
+
+def _short(data):
+    v = {str(data[f"verdict_{b}"]) for b in ("sound", "printed")}
+    return "infeasible" if all(x.startswith("infeasible") for x in v) else "/".join(sorted(v))
+
+
+def table(data):
+    return trajplot.table(data)

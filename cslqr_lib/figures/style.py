@@ -1,0 +1,44 @@
+"""Shared drawing helpers: constraint lines, the settings caption, saving."""
+import csv
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Rectangle
+
+
+def new_figure(ncols=1, figsize=(9.5, 4.0)):
+    fig, axes = plt.subplots(1, ncols, figsize=figsize, layout="constrained")
+    return fig, axes
+
+
+def caption(fig, text):
+    """One line under the axes stating the settings."""
+    fig.text(0.5, -0.01, text, ha="center", va="top", fontsize=8, wrap=True)
+
+
+def box(ax, radius, label=None, **kw):
+    """Draw the square ``{|x|_inf <= radius}`` in a phase-plane axis."""
+    style = dict(fill=False, color="k", lw=1.2)
+    style.update(kw)
+    ax.add_patch(Rectangle((-radius, -radius), 2 * radius, 2 * radius, label=label, **style))
+
+
+def hlines(ax, values, label=None, **kw):
+    style = dict(color="k", lw=1.0, ls="--")
+    style.update(kw)
+    for i, v in enumerate(values):
+        ax.axhline(v, label=label if i == 0 else None, **style)
+
+
+def save_png(fig, path):
+    fig.savefig(path, dpi=150, bbox_inches="tight")
+    plt.close(fig)
+
+
+def write_csv(path, columns, rows):
+    """``rows`` (N, len(columns)) to ``path`` with a header line."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        for r in np.asarray(rows):
+            w.writerow([f"{v:.10g}" if isinstance(v, (float, np.floating)) else v for v in r])

@@ -1,0 +1,170 @@
+"""Plotting helpers for the theory notebooks. Each ``plot_*(..., ax=None)`` draws
+on ``ax`` (a new figure when ``None``) and returns ``(fig, ax)``; none of them
+computes anything beyond what it is given (python-control's split between
+``*_response`` and ``*_plot``)."""
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .tube import box_rows
+
+
+def _axes(ax, figsize=(5, 3.2)):
+    if ax is None:
+        fig, ax = plt.subplots(figsize=figsize)
+        return fig, ax
+    return ax.figure, ax
+
+
+def plot_responses(phi_x, phi_u, ax=None, title=None):
+    """Entries of the system responses ``Phi_x(t)`` (solid) and ``Phi_u(t)`` (dashed)
+    against ``t = 1..L`` (eq. 1.2).
+
+    phi_x : (L, n, n), phi_u : (L, d, n)
+    """
+    fig, ax = _axes(ax)
+    phi_x, phi_u = np.asarray(phi_x), np.asarray(phi_u)
+    t = np.arange(1, phi_x.shape[0] + 1)
+    for i in range(phi_x.shape[1]):
+        for j in range(phi_x.shape[2]):
+            ax.plot(t, phi_x[:, i, j], "-o", ms=2.5, lw=1.2, label=rf"$\Phi_x(t)_{{{i + 1}{j + 1}}}$")
+    for i in range(phi_u.shape[1]):
+        for j in range(phi_u.shape[2]):
+            ax.plot(t, phi_u[:, i, j], "--s", ms=2.5, lw=1.2, label=rf"$\Phi_u(t)_{{{i + 1}{j + 1}}}$")
+    ax.axhline(0, color="0.7", lw=0.6)
+    ax.set_xlabel("t")
+    ax.set_ylabel("response entry")
+    ax.legend(fontsize=7, ncol=2)
+    if title:
+        ax.set_title(title)
+    return fig, ax
+
+
+def plot_tube(tube, coordinate, polytope=None, ax=None, label="worst case", color="C0",
+              alpha=0.25, name="x"):
+    """One coordinate's worst-case tube ``[min_w x_k(i), max_w x_k(i)]`` against the box.
+
+    tube : :class:`cslqr_lib.tube.Tube` taken with ``F = I`` (rows are coordinates)
+    coordinate : int, which row of ``tube.F`` to draw
+    polytope : Polytope whose ``+-e_i`` rows give the constraint lines (optional)
+    """
+    fig, ax = _axes(ax)
+    i = int(coordinate)
+    ax.fill_between(tube.k, tube.lower[:, i], tube.upper[:, i], color=color, alpha=alpha,
+                    step=None, label=label)
+    ax.plot(tube.k, tube.upper[:, i], color=color, lw=1)
+    ax.plot(tube.k, tube.lower[:, i], color=color, lw=1)
+    if polytope is not None:
+        _constraint_lines(ax, polytope, i)
+    ax.set_xlabel("k")
+    ax.set_ylabel(f"${name}_{{k,{i + 1}}}$" if name == "x" else f"${name}_k$")
+    return fig, ax
+
+
+def _constraint_lines(ax, polytope, i, horizontal=True):
+    plus, minus = box_rows(polytope.F)[i]
+    draw = ax.axhline if horizontal else ax.axvline
+    if plus is not None:
+        draw(polytope.b[plus], color="k", ls="--", lw=1)
+    if minus is not None:
+        draw(-polytope.b[minus], color="k", ls="--", lw=1)
+
+
+def plot_trajectories(trajectories, coordinate=0, signal="x", polytope=None, ax=None,
+                      color="C1", alpha=0.6, label=None):
+    """Time series of one coordinate of ``x`` or ``u`` for several trajectories,
+    with the constraint lines of ``polytope`` (a box) dashed.
+
+    trajectories : list of :class:`cslqr_lib.Trajectory`
+    """
+    fig, ax = _axes(ax)
+    for n_, tr in enumerate(trajectories):
+        y = (tr.x if signal == "x" else tr.u)[:, coordinate]
+        ax.plot(np.arange(y.size), y, color=color, alpha=alpha, lw=0.9,
+                label=label if n_ == 0 else None)
+    if polytope is not None:
+        _constraint_lines(ax, polytope, coordinate)
+    ax.set_xlabel("k")
+    ax.set_ylabel(f"${signal}_{{k,{coordinate + 1}}}$")
+    return fig, ax
+
+
+def plot_phase(trajectories, X=None, ax=None, color="C1", alpha=0.6, label=None):
+    """Phase portrait ``x_{k,2}`` against ``x_{k,1}`` of several trajectories and the box ``X``."""
+    fig, ax = _axes(ax)
+    for n_, tr in enumerate(trajectories):
+        ax.plot(tr.x[:, 0], tr.x[:, 1], color=color, alpha=alpha, lw=0.9,
+                label=label if n_ == 0 else None)
+        ax.plot(tr.x[0, 0], tr.x[0, 1], "k.", ms=4)
+    if X is not None:
+        _constraint_lines(ax, X, 0, horizontal=False)
+        _constraint_lines(ax, X, 1, horizontal=True)
+    ax.set_xlabel("$x_1$")
+    ax.set_ylabel("$x_2$")
+    return fig, ax
+
+
+def plot_landscape(land, ax=None, log=True):
+    """The objective ``J/(1-gamma)`` of (3.6) over the ``(gamma, tau)`` grid of a
+    :class:`cslqr_lib.landscape.Landscape`: colour where feasible, grey where infeasible,
+    the per-tau optimal gamma (homogenised solve) as a white line and the optimised
+    point as a star."""
+    fig, ax = _axes(ax, figsize=(5.5, 4))
+    obj = np.where(land.status == "ok", land.objective, np.nan)
+    Z = np.log10(obj) if log else obj
+    ax.set_facecolor("0.85")
+    mesh = ax.pcolormesh(land.gammas, land.taus, np.ma.masked_invalid(Z), shading="nearest",
+                         cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label=r"$\log_{10}\, J/(1-\gamma)$" if log else r"$J/(1-\gamma)$")
+    ok = np.isfinite(land.profile_gamma)
+    ax.plot(land.profile_gamma[ok], land.taus[ok], "w.-", lw=1, label=r"best $\gamma$ per $\tau$")
+    g, t, _ = land.optimum
+    ax.plot([g], [t], "r*", ms=12, label="optimised")
+    ax.set_xlabel(r"$\gamma$")
+    ax.set_ylabel(r"$\tau$")
+    ax.legend(fontsize=7, loc="lower left")
+    return fig, ax
+
+
+def plot_curves(x, curves, ax=None, xlabel="", ylabel="", hline=None, logy=False, marker="o"):
+    """Several named curves over the same ``x`` (e.g. smallest tau against eps, cost
+    against L), with an optional horizontal reference line ``hline = (value, label)``."""
+    fig, ax = _axes(ax)
+    for name, y in curves.items():
+        ax.plot(x, y, marker=marker, ms=3, lw=1.2, label=name)
+    if hline is not None:
+        ax.axhline(hline[0], color="k", ls="--", lw=1, label=hline[1])
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    return fig, ax
+
+
+def plot_robust_panel(robust, nominal, coordinate, random=(), worst=(), polytope=None, ax=None,
+                      name="x", worst_label="worst-case w"):
+    """One coordinate of Theorem 3.1's picture: the tightened tube ``G^tau`` (blue), the design's
+    Proposition 2.1 tube (green), trajectories of true systems under random (orange) and
+    worst-case (red) disturbances, the constraint lines, and y-limits fitted to the tube.
+
+    robust, nominal : :class:`cslqr_lib.tube.Tube` with ``F = I``;  random, worst : lists of
+    :class:`cslqr_lib.Trajectory`;  name : ``"x"`` or ``"u"``.
+    """
+    fig, ax = _axes(ax)
+    i = int(coordinate)
+    plot_tube(robust, i, polytope=polytope, ax=ax, label=r"tightened $G^\tau$", color="C0",
+              alpha=0.15, name=name)
+    plot_tube(nominal, i, ax=ax, label="Prop. 2.1 on the design", color="C2", alpha=0.35, name=name)
+    if random:
+        plot_trajectories(list(random), i, name, ax=ax, color="C1", alpha=0.7, label="random w")
+    if worst:
+        plot_trajectories(list(worst), i, name, ax=ax, color="C3", alpha=0.8, label=worst_label)
+    top = 1.3 * float(np.abs(np.concatenate([robust.upper[:, i], robust.lower[:, i]])).max())
+    ax.set_ylim(-top, top)
+    if polytope is not None:
+        plus, _ = box_rows(polytope.F)[i]
+        if plus is not None:
+            b = polytope.b[plus]
+            ax.set_title(f"constraint |{name}_{i + 1}| <= {b:g}" + (" (off scale)" if b > top else ""),
+                         fontsize=9)
+    return fig, ax
