@@ -35,6 +35,10 @@ def additive_sigma_w(prob, uncertainty):
 
     ``r_x = max_{x in X} ||x||_inf`` and ``r_u`` likewise (Appendix B); ``inf`` for an
     unbounded set (then (B.1) is infeasible).
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR;  uncertainty : Uncertainty
     """
     _check(prob, uncertainty)
     r_x, r_u = prob.X.linf_radius(), prob.U.linf_radius()
@@ -54,6 +58,7 @@ def synthesize_additive(prob, L, uncertainty, gamma=None, solver=None):
     L : int, FIR length
     uncertainty : Uncertainty (all four budgets are used)
     gamma : float in [0, 1) or None (None: minimise ``J / (1 - gamma)`` over gamma too)
+    solver : cvxpy solver name or None (the library's fallback chain)
 
     Returns
     -------
@@ -119,7 +124,8 @@ def switch_condition(tau_hat, prob, uncertainty):
 
 @dataclass
 class Comparison:
-    """Both reductions on one problem: costs ``bound = J/(1-gamma)`` (``inf`` if infeasible)."""
+    """Both reductions on one problem: ``sls_bound``, ``additive_bound`` (``J/(1-gamma)``, ``inf`` if
+    infeasible), the ``switch`` condition and where its tau came from (``tau_source``)."""
 
     sls_bound: float
     additive_bound: float
@@ -139,7 +145,12 @@ class Comparison:
 
 def compare_reductions(prob, L, uncertainty):
     """Solve (3.6) (tau and gamma optimised) and (B.1) (gamma optimised) on ``prob`` and
-    evaluate Proposition B.2 at the optimal ``tau_hat`` (``smallest_tau`` if (3.6) is infeasible)."""
+    evaluate Proposition B.2 at the optimal ``tau_hat`` (``smallest_tau`` if (3.6) is infeasible).
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR on the estimate;  L : FIR length;  uncertainty : Uncertainty
+    """
     _check(prob, uncertainty)
     try:
         sls = synthesize(prob, L, uncertainty=uncertainty)
@@ -160,6 +171,12 @@ def reduction_map(prob, L, uncertainty, r_x_values, x0_norms, x0_direction=None)
     The state set is the box ``{||x||_inf <= r_x}`` and ``x0 = x0_norm * x0_direction``
     (``x0_direction`` with ``||.||_inf = 1``, default ``e_1``); everything else is ``prob``'s.
     Cells with ``x0_norm > r_x`` are skipped (``None``).
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR (system, cost, U, sigma_w used);  L : FIR length
+    uncertainty : Uncertainty;  r_x_values, x0_norms : the grid axes
+    x0_direction : (n,) with ``||.||_inf = 1`` or None
 
     Returns
     -------

@@ -12,19 +12,19 @@ printed condition ``zeta_2 < 1/(3 sqrt2)`` is behind ``printed=True``.
 Erratum 1 (the L1 bound) enters through ``zeta_inf`` and ``M_zeta``, i.e. the
 ``paper_l1`` switch of :func:`cslqr_lib.robustness_gap_details`.
 
-Every function returns a :class:`Bound` whose ``value`` is ``math.inf`` when
-the result does not apply (with ``reason`` saying why), never NaN.
+The two suboptimality theorems return a :class:`Bound` whose ``value`` is
+``math.inf`` when the result does not apply (``reason`` says why; the formula's
+value is kept in ``terms["formula"]``). The Section 5 and Appendix C functions
+return plain numbers; none returns NaN.
 """
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import constraints as cons
 from ._validate import as_nonneg, as_positive_int
 from .gap import GapDetails
 from .norms import hinf_norm
-from .problem import ConstrainedLQR
 from .systems import LinearSystem, Uncertainty
 
 SQRT2 = math.sqrt(2.0)
@@ -131,44 +131,20 @@ def fir_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None)
     """``M_zeta`` for the FIR theorem: (4.2) with the *modified* doubly robust sets of
     Appendix A (``3 zeta_inf / (1 - 3 zeta_inf)`` in place of ``2 zeta_inf / (1 - 2 zeta_inf)``).
 
-    Same method as :func:`cslqr_lib.robustness_gap_details` (exact FIR of length ``L``,
-    ``V = 0``), whose factor 2 is fixed; returns a GapDetails (``M = inf`` when
+    :func:`cslqr_lib.robustness_gap_details` with ``factor=3`` (exact FIR of length ``L``,
+    ``V = 0``); returns a GapDetails (``M = inf`` when
     ``zeta_inf >= 1/3`` or the sets cannot be met).
-    """
-    from .solve import _Infeasible, solve_with_cuts
-    from .synthesis import _Setup, _result, synthesize
-    from .gap import robustness_gap_details
-    if not isinstance(true_prob, ConstrainedLQR):
-        raise TypeError(f"true_prob must be a ConstrainedLQR, got {type(true_prob).__name__}")
-    base = robustness_gap_details(true_prob, uncertainty, L, paper_l1,
-                                  phi_star=phi_star if phi_star is not None else synthesize(true_prob, L))
-    star, zi, z2 = base.phi_star, base.zeta_inf, base.zeta_2
-    out = GapDetails(star.cost, math.inf, z2, zi, math.inf, star)
-    if zi >= 1 / 3:
-        out.reason = f"zeta_inf = {zi:.3f} >= 1/3: the factor 3 zeta/(1 - 3 zeta) is undefined"
-        return out
-    setup = _Setup(true_prob, star.L, uncertainty, 0.0, paper_l1, tail=False)
-    sigma = true_prob.sigma_w / (1 - zi)
-    m0 = max(true_prob.sigma_w, float(np.max(np.abs(true_prob.x0))))
-    c_tau = 3 * zi / (1 - 3 * zi) * m0
-    tau_level = zi * (1 + 1e-7) + 1e-12
-    h_level = SQRT2 * z2 * (1 + 1e-7) + 1e-12
-    setup.set_tau(tau_level, c_tau=c_tau, sigma=sigma)
-    P = setup.prog.par
-    P["s_lo"].value = P["s_hi"].value = 1.0
-    P["p1"].value, P["p0"].value = h_level, 0.0
-    try:
-        pt = solve_with_cuts(setup.prog, true_prob.system.A, true_prob.system.B,
-                             uncertainty.eps_A_2, uncertainty.eps_B_2, level=h_level,
-                             checks=setup.checks(tau_level, c_tau=c_tau, sigma=sigma))
-    except _Infeasible:
-        out.reason = "the modified doubly robust constraints (factor 3) cannot be met"
-        return out
-    out.phi_c = _result(setup, pt, tau_level, 0.0, 0.0, pt.n_solves)
-    out.J_c = pt.cost
-    out.M = max((pt.cost - star.cost) / star.cost, 0.0)
-    return out
 
+    Parameters
+    ----------
+    true_prob : ConstrainedLQR on the true system (A*, B*)
+    uncertainty : Uncertainty (the eps defining zeta_2, zeta_inf)
+    L : FIR length of Phi* and of the modified (4.2)
+    paper_l1 : bool, printed stacked L1 norm (NOTES erratum 1) instead of the sound sum
+    phi_star : optional precomputed ``synthesize(true_prob, L)``
+    """
+    from .gap import robustness_gap_details
+    return robustness_gap_details(true_prob, uncertainty, L, paper_l1, phi_star, factor=3)
 
 @dataclass
 class DecayConstants:
@@ -210,6 +186,8 @@ def lemma_a4_constants(phi_c, true_system, estimate, L, zeta_2, zeta_inf, n_taps
     true_system, estimate : LinearSystem
     L : synthesis FIR length (for the tail values)
     zeta_2, zeta_inf : of the theorem (they select ``rho_max``)
+    n_taps : int, taps of ``(I - Delta)^{-1}`` computed
+    n_rho : int, grid points for ``rho_max``
 
     Returns
     -------
@@ -262,7 +240,13 @@ def lemma_a4_constants(phi_c, true_system, estimate, L, zeta_2, zeta_inf, n_taps
 
 def fir_length_condition(constants, zeta_2, zeta_inf):
     """Theorem A.5's condition ``L >= log(C max((1 - sqrt2 z2)/(sqrt2 z2), (1 - z_inf)/z_inf))
-    / log(1/rho) - 1``: returns that smallest ``L`` (a float; ``inf`` if C is)."""
+    / log(1/rho) - 1``: returns that smallest ``L`` (a float; ``inf`` if C is).
+
+    Parameters
+    ----------
+    constants : DecayConstants (Lemma A.4's ``C`` and ``rho``)
+    zeta_2, zeta_inf : float, of Theorem A.5
+    """
     if not math.isfinite(constants.C) or zeta_2 <= 0 or zeta_inf <= 0:
         return math.inf
     need = max((1 - SQRT2 * zeta_2) / (SQRT2 * zeta_2), (1 - zeta_inf) / zeta_inf)
@@ -274,7 +258,13 @@ def fir_tail_condition(constants, zeta_2, zeta_inf):
     ``V~ = Phi~(L+1)`` of ``K_c`` on the estimate must satisfy
     ``||V~||_2 <= sqrt2 z2 / (1 - sqrt2 z2)`` and ``||V~||_inf <= z_inf / (1 - z_inf)``.
     Lemma A.4's ``C rho^(L+1)`` bounds both norms; this tests the actual values.
-    Returns ``(holds, need_2, need_inf)``."""
+    Returns ``(holds, need_2, need_inf)``.
+
+    Parameters
+    ----------
+    constants : DecayConstants (its ``tail_2``, ``tail_inf``)
+    zeta_2, zeta_inf : float, of Theorem A.5
+    """
     need_2 = SQRT2 * zeta_2 / (1 - SQRT2 * zeta_2) if SQRT2 * zeta_2 < 1 else math.inf
     need_inf = zeta_inf / (1 - zeta_inf) if zeta_inf < 1 else math.inf
     holds = constants.tail_2 <= need_2 and constants.tail_inf <= need_inf
@@ -302,6 +292,8 @@ def theorem_a_5(details_fir, uncertainty, L, constants, phi_x_star_hinf=None,
     details_fir : GapDetails from :func:`fir_gap_details`
     uncertainty : Uncertainty;  L : FIR length of the synthesis
     constants : DecayConstants from :func:`lemma_a4_constants` for this estimate and L
+    phi_x_star_hinf, phi_u_star_hinf : ``||Phi*_x||_Hinf``, ``||Phi*_u||_Hinf`` (for form "printed")
+    form : "printed", "zeta" or "exact";  printed : bool;  length_test : "lemma_a4" or "direct"
     """
     _check_details(details_fir)
     L = as_positive_int(L, "L")
@@ -360,7 +352,16 @@ def theorem_5_1_T0(sigma_w, sigma_eta, n, d, C_x, C_u, rho, B_norm, x0_norm, T, 
     """``T_0`` of (5.3) times ``constant``: ``(n + d) log(d C_u^2/delta + (sigma_w^2/sigma_eta^2)
     rho^2 C_u^2 C_K^2 / (delta (1 - rho^2)) (1 + ||B*||_2^2 + ||x0||_2^2 / (sigma_w^2 T)))``,
     ``C_K^2 = n C_x^2 + d C_u^2``. The theorem needs ``T >~ T_0`` (absolute constant unknown).
-    ``log`` is taken as at least 1."""
+    ``log`` is taken as at least 1.
+
+    Parameters
+    ----------
+    sigma_w, sigma_eta : float > 0, noise and excitation levels
+    n, d : int, state and input dimensions
+    C_x, C_u, rho : response constants (``Phi in (1/z) RH_inf(C, rho)``)
+    B_norm : ``||B*||_2``;  x0_norm : ``||x0||_2``;  T : trajectory length (enters via x0)
+    delta : failure probability;  constant : the absolute constant (default 1)
+    """
     sigma_w, sigma_eta = as_nonneg(sigma_w, "sigma_w"), as_nonneg(sigma_eta, "sigma_eta")
     if sigma_eta == 0 or sigma_w == 0:
         raise ValueError("Theorem 5.1 needs sigma_w > 0 and sigma_eta > 0 (excitation)")
@@ -383,6 +384,12 @@ def theorem_5_1_bound(T, sigma_w, sigma_eta, n, d, C_x, C_u, rho, B_norm, x0_nor
     ``T`` may be an array; returns a float or an array of the same shape. ``log`` is taken as
     at least 1. Response constants: ``Phi_x in (1/z) RH_inf(C_x, rho)``, i.e.
     ``||Phi_x(k)||_2 <= C_x rho^(k-1)`` (see :func:`cslqr_lib.estimation.response_constants`).
+
+    Parameters
+    ----------
+    T : int or array, trajectory length(s);  sigma_w, sigma_eta : float > 0
+    n, d : int;  C_x, C_u, rho : response constants;  B_norm : ``||B*||_2``
+    x0_norm : ``||x0||_2``;  delta : failure probability;  constant : absolute constant (default 1)
     """
     sigma_w, sigma_eta = as_nonneg(sigma_w, "sigma_w"), as_nonneg(sigma_eta, "sigma_eta")
     if sigma_eta == 0 or sigma_w == 0:
@@ -402,7 +409,13 @@ def theorem_5_1_bound(T, sigma_w, sigma_eta, n, d, C_x, C_u, rho, B_norm, x0_nor
 def corollary_5_2_eps(T, sigma_w, sigma_eta, C_u, n, d, delta=0.05, constant=1.0):
     """The error level of Corollary 5.2: ``eps = constant sigma_w C_u / sigma_eta sqrt((n+d)/T)
     sqrt(log(d/delta))`` (the ``O(sqrt(log(d/delta)))`` taken as ``sqrt(log(d/delta))``;
-    ``log`` clipped at 1 so it stays positive)."""
+    ``log`` clipped at 1 so it stays positive).
+
+    Parameters
+    ----------
+    T : trajectory length;  sigma_w, sigma_eta : float > 0;  C_u : response constant
+    n, d : dimensions;  delta : failure probability;  constant : absolute constant (default 1)
+    """
     return constant * sigma_w * C_u / sigma_eta * math.sqrt((n + d) / T) * math.sqrt(max(math.log(d / delta), 1.0))
 
 
@@ -418,7 +431,14 @@ def corollary_5_2_T(T0, sigma_w, sigma_eta, C_u, n, d, K_star_l1, phi_x_star_l1,
                     phi_x_star_hinf, constant=1.0):
     """Condition (5.4) of Corollary 5.2 up to its constant: the right-hand side
     ``T0 sigma_w^2 C_u^2 / sigma_eta^2 max((n+d)(1 + ||K*||_L1)^2 ||Phi*_x||_L1^2,
-    (1 + ||K*||_Hinf)^2 ||Phi*_x||_Hinf^2)``."""
+    (1 + ||K*||_Hinf)^2 ||Phi*_x||_Hinf^2)``.
+
+    Parameters
+    ----------
+    T0 : :func:`theorem_5_1_T0`;  sigma_w, sigma_eta, C_u, n, d : as in Theorem 5.1
+    K_star_l1, phi_x_star_l1, K_star_hinf, phi_x_star_hinf : norms of the true optimum (:func:`star_norms`)
+    constant : absolute constant (default 1)
+    """
     a = (n + d) * (1 + K_star_l1) ** 2 * phi_x_star_l1 ** 2
     b = (1 + K_star_hinf) ** 2 * phi_x_star_hinf ** 2
     return constant * T0 * (sigma_w * C_u / sigma_eta) ** 2 * max(a, b)
@@ -428,7 +448,14 @@ def corollary_5_2_bound(T, sigma_w, sigma_eta, C_u, n, d, M_T, K_star_hinf, phi_
                         delta=0.05, constant=1.0):
     """Corollary 5.2's suboptimality bound up to its constant:
     ``constant sigma_w C_u/sigma_eta sqrt((n+d)/T) (1 + M_T)(1 + ||K*||_Hinf) ||Phi*_x||_Hinf
-    sqrt(log(d/delta)) + M_T`` (``inf`` when ``M_T`` is)."""
+    sqrt(log(d/delta)) + M_T`` (``inf`` when ``M_T`` is).
+
+    Parameters
+    ----------
+    T, sigma_w, sigma_eta, C_u, n, d, delta, constant : as in :func:`corollary_5_2_eps`
+    M_T : the gap (4.3) at :func:`corollary_5_2_uncertainty` of that eps
+    K_star_hinf, phi_x_star_hinf : ``||K*||_Hinf``, ``||Phi*_x||_Hinf`` (:func:`star_norms`)
+    """
     if not math.isfinite(M_T):
         return math.inf
     e = corollary_5_2_eps(T, sigma_w, sigma_eta, C_u, n, d, delta, constant)
@@ -438,7 +465,12 @@ def corollary_5_2_bound(T, sigma_w, sigma_eta, C_u, n, d, M_T, K_star_hinf, phi_
 # ---------------------------------------------------------------------------- Appendix C
 def fourth_moment_ratio(distribution):
     """``E[X^4] / (E[X^2])^2`` of a zero-mean scalar law: ``"uniform"`` 9/5, ``"rademacher"`` 1,
-    ``"gaussian"`` 3 (the ``C`` of Proposition C.1, the ``C_w`` of Proposition C.2)."""
+    ``"gaussian"`` 3 (the ``C`` of Proposition C.1, the ``C_w`` of Proposition C.2).
+
+    Parameters
+    ----------
+    distribution : "uniform", "rademacher" or "gaussian"
+    """
     table = {"uniform": 9 / 5, "rademacher": 1.0, "gaussian": 3.0}
     if distribution not in table:
         raise ValueError(f"distribution must be one of {sorted(table)}, got {distribution!r}")
@@ -475,7 +507,13 @@ def small_ball_bound(C_w, constant=192.0):
 
 def small_ball_probability_mc(a, X_samples, theta, second_moment=None):
     """Monte Carlo estimate of ``P(|a + X| >= sqrt(theta E X^2))`` (Proposition C.1) from samples
-    of ``X``; ``second_moment`` defaults to the sample mean of ``X^2``. ``a`` may be an array."""
+    of ``X``; ``second_moment`` defaults to the sample mean of ``X^2``.
+
+    Parameters
+    ----------
+    a : float or array of shifts;  X_samples : array of samples of ``X``
+    theta : float in (0, 1);  second_moment : ``E X^2`` if known
+    """
     X = np.asarray(X_samples, dtype=float).ravel()
     m2 = float(np.mean(X ** 2)) if second_moment is None else float(second_moment)
     a = np.atleast_1d(np.asarray(a, dtype=float))

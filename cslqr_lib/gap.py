@@ -37,7 +37,8 @@ class GapDetails:
     reason: str = ""
 
 
-def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None):
+def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None,
+                           factor=2):
     """Compute ``M_zeta`` (4.3) via the doubly robust problem (4.2), as exact FIR problems.
 
     (4.2) on the true system: ``||[eA2 Phi_x; eB2 Phi_u]||_Hinf <= zeta_2``,
@@ -53,6 +54,8 @@ def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_sta
     uncertainty : Uncertainty (eps_A_2, eps_B_2, eps_A_inf, eps_B_inf).
     paper_l1 : bool  printed stacked L1 norm for ``zeta_inf`` and (4.2) (NOTES erratum 1).
     phi_star : optional precomputed ``synthesize(true_prob, L)`` (reused across eps sweeps).
+    factor : 2 for (4.2); 3 for the modified sets of Appendix A (Theorem A.5), where the
+        tightening is ``3 zeta_inf / (1 - 3 zeta_inf)``.
     """
     if not isinstance(true_prob, ConstrainedLQR):
         raise TypeError(f"true_prob must be a ConstrainedLQR, got {type(true_prob).__name__}")
@@ -65,13 +68,16 @@ def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_sta
     zeta_inf = cons.l1_robustness(star.phi_x, star.phi_u, None, unc.eps_A_inf, unc.eps_B_inf,
                                   paper_l1)
     details = GapDetails(star.cost, math.inf, zeta_2, zeta_inf, math.inf, star)
-    if zeta_inf >= 0.5:
-        details.reason = f"zeta_inf = {zeta_inf:.3f} >= 1/2: the factor 2 zeta/(1 - 2 zeta) of (4.2) is undefined"
+    if factor not in (2, 3):
+        raise ValueError(f"factor must be 2 (eq. 4.2) or 3 (Appendix A), got {factor!r}")
+    if zeta_inf >= 1 / factor:
+        details.reason = (f"zeta_inf = {zeta_inf:.3f} >= 1/{factor}: the factor "
+                          f"{factor} zeta/(1 - {factor} zeta) is undefined")
         return details
     setup = _Setup(true_prob, L, unc, 0.0, paper_l1, tail=False)
     sigma = true_prob.sigma_w / (1 - zeta_inf)
     m0 = max(true_prob.sigma_w, float(np.max(np.abs(true_prob.x0))))
-    c_tau = 2 * zeta_inf / (1 - 2 * zeta_inf) * m0
+    c_tau = factor * zeta_inf / (1 - factor * zeta_inf) * m0
     # A hair of slack on the levels that Phi* meets with equality (solver tolerance).
     tau_level = zeta_inf * (1 + 1e-7) + 1e-12
     h_level = np.sqrt(2) * zeta_2 * (1 + 1e-7) + 1e-12
@@ -84,7 +90,8 @@ def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_sta
                              unc.eps_A_2, unc.eps_B_2, level=h_level,
                              checks=setup.checks(tau_level, c_tau=c_tau, sigma=sigma))
     except _Infeasible:
-        details.reason = "the doubly robust constraints of (4.2) cannot be met"
+        details.reason = ("the doubly robust constraints of (4.2) cannot be met" if factor == 2
+                          else "the modified doubly robust constraints (factor 3) cannot be met")
         return details
     phi_c = _result(setup, pt, tau_level, 0.0, 0.0, pt.n_solves)
     details.phi_c, details.J_c = phi_c, pt.cost

@@ -367,7 +367,7 @@ def _diagnose(setup, tau, gamma, tau_min=None):
     eps = f"eps_A_inf = {unc.eps_A_inf:g}, eps_B_inf = {unc.eps_B_inf:g}"
     if tau_min >= 1:
         return InfeasibleError(
-            f"L1 robustness (tau): the smallest achievable L1 term of (3.6) is {tau_min:.3f} >= 1 "
+            f"L1 robustness (tau): the smallest achievable L1 term of (3.6) is {tau_min:.4f} >= 1 "
             f"at {eps}, L = {L}; no tau < 1 works whatever the constraints. Reduce the model "
             f"error (eps)" + (" or use paper_l1=True to reproduce the printed bound" if not setup.paper_l1 else ""),
             family="L1 robustness (tau)")

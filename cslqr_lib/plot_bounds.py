@@ -1,0 +1,248 @@
+"""Plots for the bounds, estimation and additive-reduction notebooks (04, 05, 07).
+
+Each ``plot_*(..., ax=None)`` draws on ``ax`` (a new figure if None) and
+returns ``(fig, ax)``; the numbers come from :mod:`cslqr_lib.suboptimality`,
+:mod:`cslqr_lib.estimation`, :mod:`cslqr_lib.bounds` and :mod:`cslqr_lib.additive`.
+"""
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+
+def _axes(ax, figsize=(5, 3.5)):
+    if ax is None:
+        fig, ax = plt.subplots(figsize=figsize)
+        return fig, ax
+    return ax.figure, ax
+
+
+def _applies_line(ax, x, y, applies, **kw):
+    """Solid where the result applies, dotted where only the formula is shown."""
+    x, y, applies = np.asarray(x), np.asarray(y, dtype=float), np.asarray(applies, dtype=bool)
+    label = kw.pop("label", None)
+    ax.plot(x, np.where(applies, y, np.nan), "-", label=label, **kw)
+    ax.plot(x, y, ":", alpha=0.7, **kw)
+
+
+def plot_suboptimality(sweeps, ax=None, lqr=True):
+    """Actual suboptimality (median over estimates, bar from min to max) against eps for each
+    FIR length, with Theorem 4.1's right-hand side (printed and zeta forms).
+
+    sweeps : dict ``L -> list of EpsEvaluation`` (from ``Experiment.sweep``)
+    lqr : measure against the LQR lower bound on ``J_star`` (conservative) instead of ``J_star(L_gap)``
+    """
+    fig, ax = _axes(ax)
+    first = next(iter(sweeps.values()))
+    eps = [ev.eps for ev in first]
+    _applies_line(ax, eps, [ev.thm41.terms["formula"] for ev in first],
+                  [ev.thm41.applies for ev in first], color="C3", label="Thm 4.1 (printed)")
+    _applies_line(ax, eps, [ev.thm41_zeta.terms["formula"] for ev in first],
+                  [ev.thm41_zeta.applies for ev in first], color="C1", label=r"Thm 4.1 ($\zeta_2$ form)")
+    for i, (L, evs) in enumerate(sweeps.items()):
+        e, med, lo, hi = [], [], [], []
+        for ev in evs:
+            s = ev.subopt(lqr)
+            s = s[np.isfinite(s)]
+            if s.size:
+                e.append(ev.eps)
+                med.append(np.median(s))
+                lo.append(s.min())
+                hi.append(s.max())
+        med, lo, hi = map(np.asarray, (med, lo, hi))
+        ax.errorbar(e, med, yerr=[med - lo, hi - med], fmt="o-", color=("C0", "C2", "C4", "C5")[i % 4],
+                    ms=4, capsize=2, label=f"actual, L = {L}")
+    ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon$ (all four budgets)",
+           ylabel="relative suboptimality")
+    ax.legend(fontsize=7)
+    ax.set_title("solid: hypotheses hold; dotted: formula only", fontsize=8)
+    return fig, ax
+
+
+def plot_outcome_bars(evaluation, ax=None):
+    """The numbers at one eps: actual suboptimality of each estimate and the right-hand sides
+    (hatched bars: the result's hypotheses fail there, the formula is shown anyway).
+
+    Parameters
+    ----------
+    evaluation : EpsEvaluation;  ax : matplotlib Axes or None
+    """
+    fig, ax = _axes(ax)
+    names, vals, ok = [], [], []
+    for i, o in enumerate(evaluation.outcomes):
+        names.append(f"actual #{i + 1}")
+        vals.append(o.subopt_lqr)
+        ok.append(o.feasible)
+    for name, b in (("Thm 4.1", evaluation.thm41), ("Thm 4.1 zeta", evaluation.thm41_zeta)):
+        names.append(name)
+        vals.append(b.terms["formula"])
+        ok.append(b.applies)
+    o = evaluation.outcomes[0]
+    for key, label in (("sound", "Thm A.5"), ("sound_direct", "A.5 direct tail")):
+        if key in o.thm_a5:
+            names.append(label)
+            vals.append(o.thm_a5[key].terms["formula"])
+            ok.append(o.thm_a5[key].applies)
+    vals = np.array([v if math.isfinite(v) else np.nan for v in vals])
+    colors = ["C0" if n.startswith("actual") else "C3" for n in names]
+    bars = ax.bar(range(len(vals)), np.nan_to_num(vals, nan=0.0), color=colors)
+    for bar, good in zip(bars, ok):
+        if not good:
+            bar.set_hatch("//")
+            bar.set_alpha(0.45)
+    ax.set_xticks(range(len(vals)), names, rotation=30, ha="right", fontsize=7)
+    ax.set(yscale="log", ylabel="relative suboptimality")
+    return fig, ax
+
+
+def plot_estimation(result, ax=None, bound=None, label=None, color="C0"):
+    """Median and quartiles of the least-squares error against T, with a ``T^-1/2`` guide through
+    the first median and optionally a Theorem 5.1 curve ``bound`` (array over ``result.Ts``).
+
+    Parameters
+    ----------
+    result : EstimationResult;  ax : Axes or None;  bound : array or None
+    label : legend text or None;  color : matplotlib colour
+    """
+    fig, ax = _axes(ax)
+    q25, med, q75 = result.quartiles()
+    Ts = result.Ts
+    ax.fill_between(Ts, q25, q75, color=color, alpha=0.25)
+    ax.plot(Ts, med, "o-", color=color, ms=3,
+            label=label or rf"median, $\sigma_\eta$={result.sigma_eta:g} (slope {result.slope():.2f})")
+    ax.plot(Ts, med[0] * np.sqrt(Ts[0] / Ts), "k--", lw=0.8, label=r"$T^{-1/2}$")
+    if bound is not None:
+        ax.plot(Ts, bound, "-", color="C3", lw=1, label="Thm 5.1 (constant 1)")
+    ax.set(xscale="log", yscale="log", xlabel="T",
+           ylabel=r"$\max(\|\hat A - A_\star\|_2, \|\hat B - B_\star\|_2)$")
+    ax.legend(fontsize=7)
+    return fig, ax
+
+
+def plot_ratio_scaling(ratios, medians, ax=None, labels=None):
+    """Median error against ``sigma_w / sigma_eta`` for one or more controllers (dict or list),
+    with a slope-1 guide (Theorem 5.1's ``sigma_w / sigma_eta`` factor).
+
+    Parameters
+    ----------
+    ratios : array of ``sigma_w / sigma_eta``;  medians : dict name -> array (or list of arrays)
+    ax : Axes or None;  labels : names when ``medians`` is a list
+    """
+    fig, ax = _axes(ax)
+    ratios = np.asarray(ratios, dtype=float)
+    items = medians.items() if isinstance(medians, dict) else enumerate(medians)
+    for i, (name, m) in enumerate(items):
+        m = np.asarray(m, dtype=float)
+        ax.plot(ratios, m, "o-", ms=4, color=f"C{i}", label=str(name))
+    ref = np.asarray(list(medians.values())[0] if isinstance(medians, dict) else medians[0])
+    k = int(np.argmin(np.abs(ratios - 1.0)))
+    ax.plot(ratios, ref[k] * ratios / ratios[k], "k--", lw=0.8, label=r"$\propto \sigma_w/\sigma_\eta$")
+    ax.axvline(1.0, color="0.6", lw=0.8)
+    ax.set(xscale="log", yscale="log", xlabel=r"$\sigma_w / \sigma_\eta$", ylabel="median error")
+    ax.legend(fontsize=7)
+    return fig, ax
+
+
+def plot_learning_trajectories(x, r_x, ax=None, max_lines=30):
+    """Phase portraits of learning trajectories ``x`` (N, T + 1, 2) inside the box ``|x|_inf <= r_x``.
+
+    Parameters
+    ----------
+    x : (N, T + 1, 2);  r_x : box radius;  ax : Axes or None;  max_lines : trajectories drawn
+    """
+    fig, ax = _axes(ax)
+    for traj in np.asarray(x)[:max_lines]:
+        ax.plot(traj[:, 0], traj[:, 1], lw=0.5, alpha=0.6)
+    ax.plot([-r_x, r_x, r_x, -r_x, -r_x], [-r_x, -r_x, r_x, r_x, -r_x], "k-", lw=1.2,
+            label="state constraint")
+    ax.set(xlabel="position", ylabel="velocity", aspect="equal")
+    ax.legend(fontsize=7, loc="upper right")
+    return fig, ax
+
+
+def plot_constraint_use(x, u, r_x, r_u, ax=None, worst=None, max_lines=20):
+    """How much of the box constraints trajectories use: ``max_i |x_k,i| / r_x`` and
+    ``|u_k|_inf / r_u`` against ``k``, with the exact worst cases ``worst = (state, input)``
+    (:func:`cslqr_lib.estimation.worst_case_peaks`) as dashed lines and the limit 1.
+
+    Parameters
+    ----------
+    x : (N, T + 1, n);  u : (N, T, d);  r_x, r_u : box radii;  ax : Axes or None
+    worst : (state_ratio, input_ratio) or None;  max_lines : trajectories drawn
+    """
+    fig, ax = _axes(ax)
+    x, u = np.asarray(x), np.asarray(u)
+    for i in range(min(max_lines, x.shape[0])):
+        ax.plot(np.abs(x[i]).max(axis=1) / r_x, color="C0", lw=0.4, alpha=0.5)
+        ax.plot(np.abs(u[i]).max(axis=1) / r_u, color="C1", lw=0.4, alpha=0.5)
+    ax.plot([], [], color="C0", label=r"state $\|x_k\|_\infty / r_x$")
+    ax.plot([], [], color="C1", label=r"input $\|u_k\|_\infty / r_u$")
+    if worst is not None:
+        ax.axhline(worst[0], color="C0", ls="--", lw=1, label="worst case, state")
+        ax.axhline(worst[1], color="C1", ls="--", lw=1, label="worst case, input")
+    ax.axhline(1.0, color="k", lw=1.2, label="constraint")
+    ax.set(xlabel="k", ylabel="fraction of the constraint", ylim=(0, 1.1))
+    ax.legend(fontsize=7, loc="upper right")
+    return fig, ax
+
+
+def plot_small_ball(a, probabilities, bound, ax=None, exact=None, label="Monte Carlo"):
+    """``P(|a + X| >= sqrt(theta E X^2))`` against the shift ``a`` with Proposition C.1's bound.
+
+    Parameters
+    ----------
+    a : shifts;  probabilities : estimates at ``a``;  bound : Proposition C.1's value
+    ax : Axes or None;  exact : exact probabilities or None;  label : legend text
+    """
+    fig, ax = _axes(ax)
+    ax.plot(a, probabilities, "o", ms=3, label=label)
+    if exact is not None:
+        ax.plot(a, exact, "-", lw=1, label="exact (uniform)")
+    ax.axhline(bound, color="C3", lw=1.2, label="Prop. C.1 bound")
+    ax.set(xlabel="shift a", ylabel="probability", ylim=(0, 1.05))
+    ax.legend(fontsize=7)
+    return fig, ax
+
+
+MAP_CLASSES = ("neither", "sls", "additive", "tie")
+_MAP_COLORS = {"neither": "0.85", "sls": "C0", "additive": "C1", "tie": "C2"}
+
+
+def classify(comparison):
+    """Map cell label of a ``comparison`` (:class:`cslqr_lib.additive.Comparison`): "neither",
+    "sls" (only or cheaper), "additive" (only or cheaper), "tie"."""
+    return comparison.winner
+
+
+def plot_reduction_map(grid, r_x_values, x0_norms, ax=None):
+    """Which reduction is feasible / cheaper on the grid of :func:`cslqr_lib.additive.reduction_map`
+    (rows ``x0_norms``, columns ``r_x_values``); cells with the switch condition of Proposition B.2
+    favouring the additive reduction get an "A", the SLS one an "S".
+
+    Parameters
+    ----------
+    grid : list of lists of Comparison or None;  r_x_values, x0_norms : the axes;  ax : Axes or None
+    """
+    fig, ax = _axes(ax, figsize=(6, 4))
+    nx, ny = len(r_x_values), len(x0_norms)
+    for i in range(ny):
+        for j in range(nx):
+            c = grid[i][j]
+            if c is None:
+                continue
+            cls = classify(c)
+            ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color=_MAP_COLORS[cls]))
+            ax.text(j, i, "A" if c.switch.additive_preferred else "S", ha="center", va="center",
+                    fontsize=7, color="k")
+    for cls in MAP_CLASSES:
+        ax.add_patch(plt.Rectangle((0, 0), 0, 0, color=_MAP_COLORS[cls],
+                                   label={"neither": "neither feasible", "sls": "SLS only / cheaper",
+                                          "additive": "additive only / cheaper",
+                                          "tie": "both, same cost"}[cls]))
+    ax.set_xlim(-0.5, nx - 0.5)
+    ax.set_ylim(-0.5, ny - 0.5)
+    ax.set_xticks(range(nx), [f"{r:g}" for r in r_x_values])
+    ax.set_yticks(range(ny), [f"{v:g}" for v in x0_norms])
+    ax.set(xlabel=r"state box radius $r_x$", ylabel=r"$\|x_0\|_\infty$")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
+    return fig, ax
