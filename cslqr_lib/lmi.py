@@ -111,7 +111,7 @@ def lmi_point(setup, tau, gamma):
         raise SolverFailedError("the LMI solution violates the polytope/L1 constraints")
     hinf = hinf_norm(stack_taps(phi_x, phi_u, unc.eps_A_2, unc.eps_B_2))
     g = np.sqrt(2) * hinf + np.linalg.norm(V, 2)
-    if g >= 1 or (gamma is not None and g > gamma * (1 + 1e-5)):
+    if g >= 1 or (gamma is not None and g > gamma * (1 + 1e-9)):
         raise SolverFailedError(f"the LMI solution has certified gamma {g:.6g} > {gamma}")
     cost = float(np.sqrt(np.sum((setup.prog.par["Qh"].value @ phi_x) ** 2)
                          + np.sum((setup.prog.par["Rh"].value @ phi_u) ** 2)))
