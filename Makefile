@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv lab test test-browser figures bench clean
+.PHONY: venv lab app test test-browser figures bench clean
 
 venv: $(STAMP)
 
@@ -18,6 +18,11 @@ $(STAMP): environment.txt pyproject.toml
 
 lab: venv
 	$(VENV)/bin/jupyter lab notebooks/
+
+# The widget notebooks as a dashboard (Voila, code hidden): http://127.0.0.1:8866/
+# At paper scale notebook 04 takes about 2 min to render; `make app CSLQR_FAST=1` for a quick look.
+app: venv
+	$(VENV)/bin/voila --no-browser --Voila.ip=127.0.0.1 --show_tracebacks=True --VoilaExecutor.timeout=600 notebooks/
 
 # Fast mode (CSLQR_FAST=1) shrinks trial counts and sweep grids; same code paths.
 test: venv
@@ -33,6 +38,8 @@ figures: venv
 
 bench: venv
 	$(PY) benchmarks/synthesis.py
+	$(PY) benchmarks/widgets.py
+	$(PY) benchmarks/figures.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -10,6 +10,8 @@ Conventions (the browser tests in ``tests/browser`` rely on them):
   infeasible setting prints a line starting with ``Infeasible`` there instead
   of a traceback.
 """
+import io
+
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
 
@@ -67,8 +69,12 @@ class InteractiveFigure:
             if self.message:
                 print(self.message)
             else:
-                from IPython.display import display
-                display(self.fig)
+                # A plain PNG: the inline backend's bbox_inches="tight" pass costs ~0.1 s more
+                # (measured in benchmarks/widgets.py); draw functions lay out their own figure.
+                from IPython.display import Image, display
+                buf = io.BytesIO()
+                self.fig.savefig(buf, format="png")
+                display(Image(buf.getvalue()))
         return self.message
 
     def show(self):

@@ -3,6 +3,7 @@
 One throwaway JupyterLab server and one headless Debian Chromium serve the whole session; each
 widget notebook gets one Lab tab, opened and Run-All'ed once, shared by that notebook's tests.
 Playwright is imported lazily so that collection works (and tests skip) without it.
+`voila_app` (for test_voila.py) serves one notebook with Voila, as `make app` does, per call.
 """
 import contextlib
 import json
@@ -14,6 +15,7 @@ import socket
 import subprocess
 import sys
 import types
+import urllib.error
 import urllib.parse
 import urllib.request
 from pathlib import Path
@@ -279,6 +281,193 @@ def lab_notebook(request, browser_context, lab_server):
     finally:  # also after a failed Run All: the picture says what went wrong
         nb.screenshot(f"{request.param.stem}-final")
         nb.close()
+
+
+# ----------------------------------------------------------------------------- Voila (`make app`)
+VOILA_CELL_TIMEOUT_S = 120  # --VoilaExecutor.timeout: a page stuck on "Executing N of M" ends
+RENDER_MS = RUN_ALL_MS      # Voila executes the whole notebook before the page is complete
+
+# Installed before the page's own scripts: record every error the kernel sends over the page's
+# websockets (cell errors, and tracebacks of widget callbacks, which Voila shows nowhere). Frames
+# use Jupyter's v1 binary protocol; their JSON parts are plain UTF-8, so a text search suffices.
+_RECORD_WS_ERRORS = r"""(() => {
+window.cslqrErrors = [];
+const NativeWebSocket = window.WebSocket;
+const field = (text, name) => {  // a JSON string field of the message, decoded
+  const m = text.match(new RegExp(`"${name}":\\s*"((?:[^"\\\\]|\\\\.)*)"`));
+  try { return m ? JSON.parse(`"${m[1]}"`) : ''; } catch (e) { return m[1]; }
+};
+const check = (text) => {
+  if (/"msg_type":\s*"error"/.test(text))
+    window.cslqrErrors.push(`${field(text, 'ename')}: ${field(text, 'evalue')}`);
+  else if (/"msg_type":\s*"stream"/.test(text) && /"name":\s*"stderr"/.test(text)
+           && text.includes('Traceback'))
+    window.cslqrErrors.push(field(text, 'text').trim().split('\n').slice(-3).join(' | '));
+};
+window.WebSocket = class extends NativeWebSocket {
+  constructor(...args) {
+    super(...args);
+    this.addEventListener('message', (event) => {
+      const data = event.data;
+      if (typeof data === 'string') check(data);
+      else if (data instanceof ArrayBuffer) check(new TextDecoder().decode(data));
+      else if (data instanceof Blob) data.text().then(check);
+    });
+  }
+};
+})();"""
+# Voila removes #loading once every cell ran (window.voila_finish); the widgets render after that.
+_VOILA_DONE = """() => !document.getElementById('loading') && (window.cslqrErrors.length > 0
+  || document.querySelector('.widget-output .jp-OutputArea-output img, .jp-OutputArea-output'
+                            + '[data-mime-type="application/vnd.jupyter.stderr"]') !== null)"""
+
+
+def _missing_voila():
+    try:
+        import voila  # noqa: F401
+    except ImportError:
+        return "voila is not importable (pip install voila; pinned in environment.txt)"
+    return None
+
+
+def _wait_until_up(proc, url, log_path, what):
+    """Poll `url` with HEAD until the server answers (a GET on Voila's / would start a kernel)."""
+    for _ in range(300):  # about 60 s at most
+        try:
+            urllib.request.urlopen(urllib.request.Request(url, method="HEAD"), timeout=2).close()
+            return
+        except urllib.error.HTTPError:
+            return        # any HTTP answer means it is up (Voila answers HEAD with 405)
+        except OSError:
+            pass
+        try:  # doubles as the poll interval; returns at once if the server died
+            proc.wait(timeout=0.2)
+            pytest.fail(f"{what} exited ({proc.returncode}):\n{log_path.read_text()[-3000:]}")
+        except subprocess.TimeoutExpired:
+            pass
+    pytest.fail(f"{what} did not come up on {url}; log: {log_path}")
+
+
+class VoilaPage:
+    """A notebook rendered by Voila in one tab: the page object the Voila tests talk to.
+
+    Slider and figure lookups mirror LabNotebook's (same selectors, same conventions)."""
+
+    def __init__(self, context, url, notebook, log):
+        from playwright.sync_api import TimeoutError, expect
+        self._expect, self._timeout_error = expect, TimeoutError
+        self.path, self.log = notebook, log
+        self.metadata = json.loads(notebook.read_text(encoding="utf-8"))["metadata"]
+        self.page = context.new_page()
+        self.page.add_init_script(_RECORD_WS_ERRORS)
+        self.page.goto(url, wait_until="commit")  # Voila streams the page while it executes
+        self._wait_for(_VOILA_DONE, None, RENDER_MS, "Voila did not finish rendering")
+
+    def _wait_for(self, expression, arg, timeout, what):
+        try:
+            self.page.wait_for_function(expression, arg=arg, timeout=timeout)
+        except self._timeout_error:
+            raise AssertionError(f"{what} within {timeout / 1000:.0f} s; end of the Voila log:"
+                                 f"\n{self.log.read_text()[-3000:]}") from None
+
+    def _labelled(self, description):
+        label = self.page.locator(".widget-label").filter(has_text=_exact(description))
+        return self.page.locator(".widget-slider").filter(has=label)
+
+    def box(self, description):
+        """The innermost widget box holding that slider and an Output (one InteractiveFigure)."""
+        return self.page.locator(".widget-box").filter(has=self._labelled(description)).filter(
+            has=self.page.locator(".widget-output")).last
+
+    def slider(self, description):
+        """That slider, or None."""
+        sliders = self._labelled(description)
+        return sliders.first if sliders.count() else None
+
+    def plot(self, description):
+        return self.box(description).locator(".widget-output .jp-OutputArea-output img")
+
+    def widget_output(self, description):
+        return self.box(description).locator(".widget-output")
+
+    @contextlib.contextmanager
+    def redraw(self, description):
+        """Around an action: afterwards wait until the Output beside that slider has new content
+        (a new figure, a message, a traceback), or an error came."""
+        output = self.widget_output(description).element_handle()
+        before = output.inner_html()
+        yield
+        self._wait_for("([out, old]) => out.innerHTML !== old || window.cslqrErrors.length",
+                       [output, before], EXPECT_MS,
+                       f"the Output beside {description!r} did not change (nor did an error come)")
+
+    def errors(self):
+        """Kernel errors seen on the websockets since the last call, and error outputs or Voila's
+        own error notes on the page."""
+        stderr = '.jp-RenderedText[data-mime-type="application/vnd.jupyter.stderr"]'
+        shown = [t[:500] for t in self.page.locator(stderr).all_inner_texts() if "Traceback" in t]
+        body = self.page.locator("body").inner_text()
+        shown += [f"Voila: {note}" for note in ("There was an error when executing cell",
+                                                "Cell execution timed out") if note in body]
+        return self.page.evaluate("() => window.cslqrErrors.splice(0)") + shown
+
+    def screenshot(self, name):
+        SCREENSHOT_DIR.mkdir(parents=True, exist_ok=True)
+        path = SCREENSHOT_DIR / f"{name}.png"
+        sliders = self.page.locator(".widget-slider")
+        if sliders.count():
+            sliders.first.scroll_into_view_if_needed()
+        self.page.screenshot(path=str(path))
+        SCREENSHOTS.append(path)
+        print(f"screenshot: {path}")
+        return path
+
+    def close(self):
+        self.page.close()  # Voila keeps the kernel until its server stops (BROWSER.md)
+
+
+@pytest.fixture(scope="module")
+def voila_app(tmp_path_factory, browser_context):
+    """A factory: ``voila_app(notebook)`` serves a copy of `notebook` with Voila (127.0.0.1, a
+    free port, CSLQR_FAST=1, tracebacks shown, a per-cell timeout) as ``make app`` does, and
+    returns it opened in a tab (a VoilaPage). Every server is stopped by pid at module end.
+    Skips (or fails under CSLQR_REQUIRE_BROWSER=1) without voila."""
+    reason = _missing_voila()
+    if reason:
+        if os.environ.get("CSLQR_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"CSLQR_REQUIRE_BROWSER=1 but {reason}", pytrace=False)
+        pytest.skip(f"Voila tests skipped: {reason}")
+    procs, pages = [], []
+
+    def start(notebook):
+        base = tmp_path_factory.mktemp("voila")
+        root = base / notebook.parent.name  # a copy: nothing can write to the committed file
+        root.mkdir()
+        shutil.copy(notebook, root / notebook.name)
+        env = {**os.environ, "JUPYTER_CONFIG_DIR": str(base / "config"),
+               "JUPYTER_RUNTIME_DIR": str(base / "runtime"), "CSLQR_FAST": "1",
+               "MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+        port = _free_port()
+        cmd = [sys.executable, "-m", "voila", notebook.name, "--no-browser",
+               "--Voila.ip=127.0.0.1", f"--port={port}", "--Voila.port_retries=0",
+               f"--Voila.connection_dir_root={base}", "--show_tracebacks=True",
+               f"--VoilaExecutor.timeout={VOILA_CELL_TIMEOUT_S}"]
+        log_path = base / "voila.log"
+        with open(log_path, "w") as log:
+            procs.append(subprocess.Popen(cmd, cwd=root, env=env, stdout=log,
+                                          stderr=subprocess.STDOUT, start_new_session=True))
+        url = f"http://127.0.0.1:{port}/"
+        _wait_until_up(procs[-1], url, log_path, "Voila")
+        pages.append(VoilaPage(browser_context, url, notebook, log_path))
+        return pages[-1]
+
+    try:
+        yield start
+    finally:
+        for page in pages:
+            page.close()
+        for proc in procs:
+            _stop(proc)
 
 
 def pytest_terminal_summary(terminalreporter):
