@@ -33,14 +33,13 @@ from ._validate import as_positive_int, as_unit_interval
 from .errors import InfeasibleError, SolverFailedError
 from .norms import freq_response, hinf_bounds, sigma_on_grid, stack_taps
 from .problem import ConstrainedLQR
+from .search import minimise_over_tau
 from .synthesis import smallest_tau
 from .systems import Uncertainty
 
 GAMMA_MAX = 1 - 1e-6        # the same ceiling on gamma as cslqr_lib.synthesis (S_MAX)
 N_CUTS = 36
 CUTS_PER_ROUND = 3
-TAU_GRID = (0.02, 0.08, 0.18, 0.32, 0.5, 0.7, 0.88)   # fractions of [tau_min, 1)
-GOLDEN = (math.sqrt(5) - 1) / 2
 
 
 @dataclass
@@ -310,23 +309,8 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
                 f"L1 robustness (tau): the smallest achievable L1 term is {tau_min:.3f} >= 1 at "
                 f"eps_A_inf = {uncertainty.eps_A_inf:g}, eps_B_inf = {uncertainty.eps_B_inf:g}; "
                 "reduce eps", family="L1 robustness (tau)")
-        grid = [tau_min + (1 - tau_min) * g for g in TAU_GRID]
-        vals = [f(t) for t in grid]
-        i = int(np.argmax(vals))
-        if np.isfinite(vals[i]):
-            lo = grid[i - 1] if i > 0 else tau_min
-            hi = grid[i + 1] if i + 1 < len(grid) else 1 - 1e-6
-            a, b = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
-            fa, fb = f(a), f(b)
-            while hi - lo > 1e-3 * (1 - tau_min) and abs(fa - fb) > 1e-4 * max(abs(fa), abs(fb)):
-                if fa >= fb:
-                    hi, b, fb = b, a, fa
-                    a = hi - GOLDEN * (hi - lo)
-                    fa = f(a)
-                else:
-                    lo, a, fa = a, b, fb
-                    b = lo + GOLDEN * (hi - lo)
-                    fb = f(b)
+        # Maximise sigma_eta over tau: minimise its negative (infeasible -> +inf).
+        minimise_over_tau(lambda t: -f(t), tau_min, xtol=1e-3, ftol=1e-4)
     if best[0] is None or best[0][0] < 0:
         raise InfeasibleError(
             f"state/input polytope G^tau: (3.6) is infeasible at x0 = 0 even with sigma_eta = 0 "

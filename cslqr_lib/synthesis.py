@@ -11,15 +11,13 @@ from ._validate import as_nonneg, as_positive_int, as_unit_interval
 from .errors import InfeasibleError, SolverFailedError
 from .problem import ConstrainedLQR
 from .program import Structure, get_program
+from .search import minimise_over_tau
 from .solve import _Infeasible, solve_with_cuts
 from .systems import Uncertainty
 
 MARGIN = 1e-6         # relative margin on b and tau handed to the solver (see _Setup)
 S_MAX = 1e6            # free gamma: s = 1/(1-gamma) <= S_MAX, i.e. gamma <= 1 - 1e-6
-TAU_GRID = (0.01, 0.05, 0.13, 0.27, 0.45, 0.65, 0.85)   # fractions of [tau_min, 1)
-TAU_NEAR = (1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3)          # tried when the grid finds nothing
 SEARCH = dict(rtol=1e-3, max_rounds=6, accept_best=True)   # loose solves while searching tau
-GOLDEN = (math.sqrt(5) - 1) / 2
 
 
 @dataclass
@@ -242,9 +240,8 @@ def _value(pt, gamma):
 
 
 def _optimise_tau(setup, gamma, sigma_eta, solver):
-    """Bracket on a grid of tau in [tau_min, 1), golden-section search with
-    loose solves (each value is still a certified feasible point), then one
-    tight solve at the best tau."""
+    """Search tau (:func:`cslqr_lib.search.minimise_over_tau`) with loose solves (each
+    value is still a certified feasible point), then one tight solve at the best tau."""
     tau_min = smallest_tau(setup.prob, setup.unc, setup.L, setup.paper_l1)
     if tau_min >= 1:
         raise _diagnose(setup, tau=None, gamma=gamma, tau_min=tau_min)
@@ -262,34 +259,9 @@ def _optimise_tau(setup, gamma, sigma_eta, solver):
                 evals[t] = math.inf
         return evals[t]
 
-    def flat(*vals):
-        return all(np.isfinite(vals)) and max(vals) - min(vals) <= 1e-6 * min(vals)
-
-    grid = [tau_min + (1 - tau_min) * g for g in TAU_GRID]
-    vals = [f(t) for t in grid]
-    if not np.isfinite(min(vals)):
-        # Near the feasibility boundary the feasible window of tau can sit just above tau_min,
-        # inside the first grid step: look there before declaring infeasibility.
-        near = [tau_min + (1 - tau_min) * g for g in TAU_NEAR]
-        grid, vals = near + grid, [f(t) for t in near] + vals
-    i = int(np.argmin(vals))
-    if not np.isfinite(vals[i]):
+    t_best = minimise_over_tau(f, tau_min)
+    if t_best is None:
         raise _diagnose(setup, tau=None, gamma=gamma, tau_min=tau_min)
-    lo = grid[i - 1] if i > 0 else tau_min
-    hi = grid[i + 1] if i + 1 < len(grid) else 1 - 1e-6
-    if not flat(*vals[max(i - 1, 0):i + 2]):
-        a, b = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
-        fa, fb = f(a), f(b)
-        while hi - lo > 2e-3 * (1 - tau_min) and not flat(fa, fb, evals.get(lo, fa), evals.get(hi, fb)):
-            if fa <= fb:
-                hi, b, fb = b, a, fa
-                a = hi - GOLDEN * (hi - lo)
-                fa = f(a)
-            else:
-                lo, a, fa = a, b, fb
-                b = lo + GOLDEN * (hi - lo)
-                fb = f(b)
-    t_best = min(evals, key=evals.get)
     # Tight solve at the chosen tau. Kelley's method can crawl on the last digits: the best
     # certified point is kept (always feasible) and the remaining gap reported in info.
     pt = setup.solve(t_best, gamma, solver, max_rounds=40, accept_best=True) if gamma is None \
