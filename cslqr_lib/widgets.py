@@ -10,10 +10,11 @@ Conventions (the browser tests in ``tests/browser`` rely on them):
   infeasible setting prints a line starting with ``Infeasible`` there instead
   of a traceback.
 """
+import base64
 import io
 
 import ipywidgets as widgets
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from .errors import InfeasibleError, SolverFailedError
 
@@ -45,8 +46,9 @@ class InteractiveFigure:
         self.draw, self.sliders = draw, dict(sliders)
         self.output = widgets.Output()
         self.message = ""
-        with plt.ioff():
-            self.fig = plt.figure(figsize=figsize)
+        # A Figure outside pyplot: the inline backend would otherwise also show it below the
+        # widget as a stale static image at the end of the cell that drew it.
+        self.fig = Figure(figsize=figsize)
         for s in self.sliders.values():
             s.observe(lambda change: self.update(), names="value")
         self.widget = widgets.VBox([widgets.HBox(list(self.sliders.values())), self.output])
@@ -64,17 +66,19 @@ class InteractiveFigure:
             self.message = f"Infeasible: {exc}"
         except SolverFailedError as exc:
             self.message = f"Solver failed: {exc}"
-        self.output.clear_output(wait=True)
-        with self.output:
-            if self.message:
-                print(self.message)
-            else:
-                # A plain PNG: the inline backend's bbox_inches="tight" pass costs ~0.1 s more
-                # (measured in benchmarks/widgets.py); draw functions lay out their own figure.
-                from IPython.display import Image, display
-                buf = io.BytesIO()
-                self.fig.savefig(buf, format="png")
-                display(Image(buf.getvalue()))
+        # Replace the Output's content in one assignment (one comm message): clear_output +
+        # display can leave two figures when updates follow each other quickly.
+        if self.message:
+            out = {"output_type": "stream", "name": "stdout", "text": self.message + "\n"}
+        else:
+            # A plain PNG: the inline backend's bbox_inches="tight" pass costs ~0.1 s more
+            # (measured in benchmarks/widgets.py); draw functions lay out their own figure.
+            buf = io.BytesIO()
+            self.fig.savefig(buf, format="png")
+            out = {"output_type": "display_data", "metadata": {},
+                   "data": {"image/png": base64.b64encode(buf.getvalue()).decode("ascii"),
+                            "text/plain": "<Figure>"}}
+        self.output.outputs = (out,)
         return self.message
 
     def show(self):

@@ -226,6 +226,10 @@ class LabNotebook:
         """The figure in the widget Output beside that slider."""
         return self.cell(description).locator(".widget-output .jp-OutputArea-output img")
 
+    def cell_images(self, description):
+        """Every image in the output of the cell showing that slider (inside the widget or not)."""
+        return self.cell(description).locator(".jp-Cell-outputArea img")
+
     def widget_output(self, description):
         return self.cell(description).locator(".widget-output")
 

@@ -40,6 +40,8 @@ def test_run_all_draws_one_figure(lab_notebook):
     present = [d for d in SLIDERS if nb.slider(d) is not None]
     assert present, f"{nb.path.name}: no slider described as one of {list(SLIDERS)}"
     assert len(figures(nb, present[0])) == 1
+    # ... and no stale static copy below the widget (the inline backend shows pyplot figures).
+    assert nb.cell_images(present[0]).count() == 1, "more than one image in the widget's cell"
     nb.screenshot(nb.path.stem)
 
 
