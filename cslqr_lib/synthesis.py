@@ -2,6 +2,7 @@
 (3.6) at fixed or optimised (gamma, tau), and the learning controller of
 Section 5. Entry point :func:`synthesize`."""
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -15,6 +16,7 @@ from .search import minimise_over_tau
 from .solve import _Infeasible, solve_with_cuts
 from .systems import Uncertainty
 
+GAP_WARN = 1e-3       # warn when the optimised bound is this far above its lower bound
 MARGIN = 1e-6         # relative margin on b and tau handed to the solver (see _Setup)
 S_MAX = 1e6            # free gamma: s = 1/(1-gamma) <= S_MAX, i.e. gamma <= 1 - 1e-6
 SEARCH = dict(rtol=1e-3, max_rounds=6, accept_best=True)   # loose solves while searching tau
@@ -267,11 +269,29 @@ def _optimise_tau(setup, gamma, sigma_eta, solver):
     pt = setup.solve(t_best, gamma, solver, max_rounds=40, accept_best=True) if gamma is None \
         else _fixed_gamma(setup, t_best, gamma, solver)
     n_solves[0] += pt.n_solves
+    if gamma is None and pt.cost / (1 - pt.gamma) > pt.lower * (1 + GAP_WARN):
+        # Kelley's method stalled: one exact Gram-LMI solve at this tau (slower, certified too).
+        from .lmi import lmi_point
+        try:
+            exact = lmi_point(setup, t_best, None)
+            n_solves[0] += 1
+            if exact.cost / (1 - exact.gamma) < pt.cost / (1 - pt.gamma):
+                exact.lower, exact.method = min(pt.lower, exact.cost / (1 - exact.gamma)), "lmi"
+                pt = exact
+        except (SolverFailedError, _Infeasible):
+            pass                      # keep the certified cutting-plane point (and warn below)
     res = _result(setup, pt, t_best, gamma, sigma_eta, n_solves[0])
     res.info["tau_evaluations"] = sorted(evals.items())
     res.info["tau_min"] = tau_min
     res.info["relative_gap"] = res.bound / pt.lower - 1 if pt.lower > 0 else math.nan
     res.info["hinf_method"] = getattr(pt, "method", "cuts")
+    if res.info["relative_gap"] > GAP_WARN:
+        warnings.warn(
+            f"synthesize: the H-infinity cutting planes stopped with the certified objective "
+            f"{res.bound:.6g} still {100 * res.info['relative_gap']:.2g}% above the relaxation's lower "
+            f"bound at tau = {t_best:.4g}; the controller is certified but may be suboptimal "
+            f"(res.info['relative_gap']). Calling synthesize again reuses the cuts found so far.",
+            RuntimeWarning, stacklevel=3)
     return res
 
 

@@ -187,3 +187,14 @@ def test_narrow_tau_window_near_tau_min_is_found():
     tau_min = cl.smallest_tau(prob, unc, 15)
     assert tau_min < res.tau < tau_min + 0.002
     assert res.l1 <= res.tau * (1 + 1e-9)
+
+
+def test_stalled_cutting_planes_warn(di_prob, monkeypatch):
+    """Failures speak: a certified but possibly suboptimal result says so."""
+    import cslqr_lib.synthesis as syn
+    monkeypatch.setattr(syn, "GAP_WARN", -1.0)          # every gap counts as too large
+    monkeypatch.setattr("cslqr_lib.lmi.lmi_point", lambda *a, **k: (_ for _ in ()).throw(
+        cl.SolverFailedError("no LMI in this test")))
+    with pytest.warns(RuntimeWarning, match="cutting planes stopped"):
+        res = cl.synthesize(di_prob, L=8, uncertainty=cl.Uncertainty.uniform(0.02))
+    assert np.isfinite(res.bound) and res.info["relative_gap"] >= 0
