@@ -91,17 +91,23 @@ def theorem_4_1(details, uncertainty, K_star_hinf=None, phi_x_star_hinf=None, fo
         if K_star_hinf is None or phi_x_star_hinf is None:
             raise ValueError("form='printed' needs K_star_hinf and phi_x_star_hinf "
                              "(e.g. from star_norms(details)); or use form='zeta'")
-        c = (uncertainty.eps_A_2 + uncertainty.eps_B_2 * K_star_hinf) * phi_x_star_hinf
-        terms["zeta_2_upper"] = c
-        value = 4 * SQRT2 * (1 + Mv) * c + Mv
-    elif form == "zeta":
-        value = 4 * SQRT2 * (1 + Mv) * z2 + Mv
-    elif form == "exact":
-        x = 2 * SQRT2 * z2
-        value = (1 + Mv) / (1 - x) - 1 if x < 1 else math.inf
-    else:
-        raise ValueError(f"form must be 'printed', 'zeta' or 'exact', got {form!r}")
-    return _finish(value, failed, terms)
+        terms["zeta_2_upper"] = (uncertainty.eps_A_2 + uncertainty.eps_B_2 * K_star_hinf) * phi_x_star_hinf
+    return _finish(_rhs(form, 2, Mv, z2, terms.get("zeta_2_upper")), failed, terms)
+
+
+def _rhs(form, k, M, z2, c):
+    """Right-hand side shared by Theorem 4.1 (``k = 2``) and Theorem A.5 (``k = 3``):
+    ``2k sqrt2 (1 + M) c + M`` with ``c`` the printed upper bound on ``zeta_2`` ("printed")
+    or ``zeta_2`` itself ("zeta"); "exact" is ``(1 + M)/(1 - k sqrt2 zeta_2) - 1``, the
+    expression before the proofs' last simplification (NOTES erratum 5)."""
+    if form == "printed":
+        return 2 * k * SQRT2 * (1 + M) * c + M
+    if form == "zeta":
+        return 2 * k * SQRT2 * (1 + M) * z2 + M
+    if form == "exact":
+        x = k * SQRT2 * z2
+        return (1 + M) / (1 - x) - 1 if x < 1 else math.inf
+    raise ValueError(f"form must be 'printed', 'zeta' or 'exact', got {form!r}")
 
 
 def star_norms(star):
@@ -327,17 +333,8 @@ def theorem_a_5(details_fir, uncertainty, L, constants, phi_x_star_hinf=None,
     if form == "printed":
         if phi_x_star_hinf is None or phi_u_star_hinf is None:
             raise ValueError("form='printed' needs phi_x_star_hinf and phi_u_star_hinf (star_norms)")
-        c = uncertainty.eps_A_2 * phi_x_star_hinf + uncertainty.eps_B_2 * phi_u_star_hinf
-        terms["zeta_2_upper"] = c
-        value = 6 * SQRT2 * (1 + Mv) * c + Mv
-    elif form == "zeta":
-        value = 6 * SQRT2 * (1 + Mv) * z2 + Mv
-    elif form == "exact":
-        x = 3 * SQRT2 * z2
-        value = (1 + Mv) / (1 - x) - 1 if x < 1 else math.inf
-    else:
-        raise ValueError(f"form must be 'printed', 'zeta' or 'exact', got {form!r}")
-    return _finish(value, failed, terms)
+        terms["zeta_2_upper"] = uncertainty.eps_A_2 * phi_x_star_hinf + uncertainty.eps_B_2 * phi_u_star_hinf
+    return _finish(_rhs(form, 3, Mv, z2, terms.get("zeta_2_upper")), failed, terms)
 
 
 # ---------------------------------------------------------------------------- Section 5

@@ -117,20 +117,19 @@ def vertex_errors(n, d, uncertainty):
         raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
     eA = min(uncertainty.eps_A_2, uncertainty.eps_A_inf)
     eB = min(uncertainty.eps_B_2, uncertainty.eps_B_inf)
-    As, Bs = [], []
-    for i in range(n):
-        for p in range(n):
+    return [(a, b) for a in _signed_entries(n, n, eA) for b in _signed_entries(n, d, eB)]
+
+
+def _signed_entries(rows, cols, e):
+    """Every ``(rows, cols)`` matrix with one entry ``+-e`` and zeros elsewhere."""
+    out = []
+    for i in range(rows):
+        for j in range(cols):
             for s in (1.0, -1.0):
-                M = np.zeros((n, n))
-                M[i, p] = s * eA
-                As.append(M)
-    for i in range(n):
-        for q in range(d):
-            for s in (1.0, -1.0):
-                M = np.zeros((n, d))
-                M[i, q] = s * eB
-                Bs.append(M)
-    return [(a, b) for a in As for b in Bs]
+                M = np.zeros((rows, cols))
+                M[i, j] = s * e
+                out.append(M)
+    return out
 
 
 def shifted(system, Delta_A, Delta_B):

@@ -30,7 +30,8 @@ from dataclasses import dataclass, field
 import cvxpy as cp
 import numpy as np
 
-N_HINF_CUTS = 48
+N_HINF_CUTS = 48   # cut rows live on Y_u and s only, so Clarabel's KKT factor stays sparse
+                   # (dense rows over all taps: 36 slots cost 1.6 s per solve for a 3-state plant)
 N_TAIL_CUTS = 8
 
 
@@ -61,15 +62,6 @@ class Program:
     n_cuts: int = 0
     tail_cuts: np.ndarray = field(default=None)
     n_tail_cuts: int = 0
-
-
-def cut_slots(n, d, L):
-    """Number of H-infinity cut slots. Each cut is written on ``Y_u`` and ``s`` only
-    (``Y_x`` eliminated through the dynamics, see :func:`cslqr_lib.solve.set_cut_values`):
-    cuts dense in all ``(n + d) n L`` tap entries made Clarabel's KKT factor dense
-    (measured for a 3-state plant at L = 15: 36 dense slots 1.6 s per solve; on
-    ``Y_u`` only, 64 slots 0.19 s)."""
-    return N_HINF_CUTS
 
 
 def _block_sums(L, n):
@@ -132,8 +124,8 @@ def build(st: Structure, F_x: np.ndarray, F_u: np.ndarray) -> Program:
             eBi=cp.Parameter(nonneg=True, name="eps_B_inf"),
             tau=cp.Parameter(nonneg=True, name="tau"),
             p1=cp.Parameter(nonneg=True), p0=cp.Parameter(nonneg=True),
-            Ku=cp.Parameter((cut_slots(n, d, L), d * L * n), name="hinf_cuts_u"),
-            Ks=cp.Parameter(cut_slots(n, d, L), name="hinf_cuts_s"),
+            Ku=cp.Parameter((N_HINF_CUTS, d * L * n), name="hinf_cuts_u"),
+            Ks=cp.Parameter(N_HINF_CUTS, name="hinf_cuts_s"),
         )
         h = cp.Variable(nonneg=True, name="h")
         Ax = cp.Variable((n, L * n), nonneg=True)
@@ -163,7 +155,7 @@ def build(st: Structure, F_x: np.ndarray, F_u: np.ndarray) -> Program:
     assert prob.is_dcp(dpp=True), "synthesis program must be DPP"
     prog = Program(st, prob, var, P)
     if st.robust:
-        k = cut_slots(n, d, L)
+        k = N_HINF_CUTS
         prog.cuts_x = np.zeros((k, L, n + d, n))     # raw cut taps C_t on [Phi_x(t); Phi_u(t)]
         prog.cut_age = np.full(k, -1)
         P["Ku"].value, P["Ks"].value = np.zeros((k, d * L * n)), np.zeros(k)

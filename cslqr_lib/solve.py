@@ -11,7 +11,6 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
-from . import constraints as cons
 from .errors import SolverFailedError
 from .norms import hinf_bounds, sigma_on_grid, stack_taps
 from .program import N_TAIL_CUTS
@@ -201,11 +200,10 @@ def solve_with_cuts(prog, A, B, eA2, eB2, level, checks, max_rounds=60, rtol=1e-
                 raise
             n_solves += 1
             phi_x, phi_u, V, s = responses_from(prog, A, B)
-            if checks(phi_x, phi_u, V) > FEAS_TOL:
-                # Should not happen with an accurate solver; try the stricter settings.
+            violation = checks(phi_x, phi_u, V)
+            if violation > FEAS_TOL:       # should not happen with an accurate solver
                 raise SolverFailedError(
-                    f"solver returned a point violating the polytope/L1 constraints by "
-                    f"{checks(phi_x, phi_u, V):.2e}")
+                    f"solver returned a point violating the polytope/L1 constraints by {violation:.2e}")
             G = stack_taps(phi_x, phi_u, eA2, eB2)
             _, hinf, _ = hinf_bounds(G, rtol=rtol / 10)
             vnorm = np.linalg.norm(V, 2) if st.tail else 0.0
