@@ -55,7 +55,7 @@ def test_no_worse_than_a_coarse_lmi_grid(case):
     for frac in (0.02, 0.05, 0.1, 0.2, 0.4):
         tau = tau_min + frac * (1 - tau_min)
         try:
-            cost, px, pu, V = synthesize_lmi(prob, L, unc, None, tau, accept_inaccurate=True)
+            cost, px, pu, V = synthesize_lmi(prob, L, unc, None, tau)
         except cl.InfeasibleError:
             continue
         G = np.concatenate([unc.eps_A_2 * px, unc.eps_B_2 * pu], axis=1)

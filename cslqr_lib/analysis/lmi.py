@@ -47,13 +47,126 @@ def hinf_lmi(taps_expr, h, m):
     return cons
 
 
+# The reference's own solver chain (it shares nothing with the engine's): Clarabel, Clarabel with
+# a stricter stopping rule, SCS at tight tolerances.
+REFERENCE_CHAIN = (
+    ("CLARABEL", {}),
+    ("CLARABEL", dict(max_iter=400, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)),
+    ("SCS", dict(eps_abs=1e-9, eps_rel=1e-9, max_iters=100000)),
+)
+CHECK_TOL = 1e-7     # largest normalised residual of any constraint accepted (residuals below)
+
+
+class LMIResult(tuple):
+    """``(cost, phi_x, phi_u, V)`` with the solve's :attr:`report` (a dict) attached."""
+
+    def __new__(cls, values, report):
+        obj = super().__new__(cls, values)
+        obj.report = report
+        return obj
+
+
+def residual(constraint):
+    """The normalised violation of one cvxpy constraint at its variables' values, in numpy.
+
+    Inequality ``lhs <= rhs``: ``max(lhs - rhs)``; equality: ``max |lhs - rhs|``; semidefinite
+    ``M >> 0``: ``-lambda_min((M + M^T)/2)``; each divided by ``max(1, largest entry involved)``.
+
+    Parameters
+    ----------
+    constraint : cvxpy constraint
+        An ``Inequality``, ``Equality``, ``Zero``/``NonPos`` or ``PSD`` constraint.
+
+    Returns
+    -------
+    float
+        ``<= 0`` when the constraint holds exactly.
+    """
+    if isinstance(constraint, cp.constraints.PSD):
+        M = np.asarray(constraint.args[0].value, dtype=float)
+        return float(-np.linalg.eigvalsh((M + M.T) / 2).min() / max(1.0, np.abs(M).max()))
+    if len(constraint.args) == 2:
+        lhs, rhs = (np.asarray(a.value, dtype=float) for a in constraint.args)
+    else:                                   # Zero / NonPos: one expression against 0
+        lhs, rhs = np.asarray(constraint.args[0].value, dtype=float), np.zeros(1)
+    diff, scale = lhs - rhs, max(1.0, np.abs(lhs).max(), np.abs(rhs).max())
+    equal = isinstance(constraint, (cp.constraints.Equality, cp.constraints.Zero))
+    return float((np.abs(diff).max() if equal else diff.max()) / scale)
+
+
+def solve_checked(problem, chain=REFERENCE_CHAIN, what="the LMI reference"):
+    """Solve ``problem`` and accept an answer by its residuals, not by its status word.
+
+    Each solver of ``chain`` is tried in turn. An ``optimal`` answer whose largest normalised
+    :func:`residual` is at most :data:`CHECK_TOL` is returned at once; an ``optimal_inaccurate``
+    one that passes the same check is kept and the next solver tried (for an answer with a
+    closed gap), and returned if none gives one. A status word alone decides nothing: an
+    ``optimal`` point that fails the check is rejected too. Infeasibility is reported only on a
+    solver's ``infeasible`` status (a certificate it checked), by the first solver that says so.
+
+    Parameters
+    ----------
+    problem : cvxpy.Problem
+    chain : sequence of (str, dict)
+        Solver names and options.
+    what : str
+        The problem's name, for messages.
+
+    Returns
+    -------
+    dict
+        ``solver``, ``status``, ``residual`` (the largest normalised residual of the answer),
+        ``attempts`` (one line per solver tried).
+
+    Raises
+    ------
+    InfeasibleError
+        On an ``infeasible`` status (family ``"LMI reference"``).
+    SolverFailedError
+        When no answer passes the check.
+    """
+    attempts, kept = [], None
+    for name, opts in chain:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)   # "may be inaccurate": checked below
+                problem.solve(solver=name, **opts)
+        except cp.error.SolverError as exc:
+            attempts.append(f"{name}: {str(exc).splitlines()[0]}")
+            continue
+        status = problem.status
+        if status == cp.INFEASIBLE:
+            raise InfeasibleError(f"{what} is infeasible ({name}: {status})",
+                                  family="LMI reference")
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            attempts.append(f"{name}: status {status}")
+            continue
+        worst = max(residual(c) for c in problem.constraints)
+        attempts.append(f"{name}: status {status}, residual {worst:.1e}")
+        if worst > CHECK_TOL:
+            continue
+        report = dict(solver=name, status=status, residual=worst, attempts=list(attempts),
+                      values={v.id: v.value for v in problem.variables()})
+        if status == cp.OPTIMAL:
+            kept = report
+            break
+        kept = kept or report
+    if kept is None:
+        raise SolverFailedError(f"no solver returned a point of {what} with residuals below "
+                                f"{CHECK_TOL:g}: " + "; ".join(attempts))
+    for v in problem.variables():           # the accepted point, if a later solver overwrote it
+        v.value = kept["values"][v.id]
+    kept["attempts"] = attempts
+    return {k: val for k, val in kept.items() if k != "values"}
+
+
 def _half(M):
     lam, U = np.linalg.eigh((M + M.T) / 2)
     return (U * np.sqrt(np.clip(lam, 0, None))) @ U.T
 
 
-def synthesize_lmi(prob, L, uncertainty, gamma, tau, paper_l1=False, solver="CLARABEL",
-                   sigma_eta=0.0, accept_inaccurate=False):
+def synthesize_lmi(prob, L, uncertainty, gamma, tau, paper_l1=False, solver=None,
+                   sigma_eta=0.0):
     """Solve (3.6) at fixed ``tau`` with the Gram LMI; ``gamma`` fixed, or free.
 
     ``gamma=None`` minimises ``J/(1 - gamma)`` over ``gamma`` by the homogenisation
@@ -76,15 +189,16 @@ def synthesize_lmi(prob, L, uncertainty, gamma, tau, paper_l1=False, solver="CLA
         Fixed L1 level.
     paper_l1 : bool
         Printed stacked L1 bound (errata.md, erratum 1).
-    solver : str
-        cvxpy solver.
+    solver : str or None
+        One cvxpy solver instead of :data:`REFERENCE_CHAIN`.
     sigma_eta : float
         Excitation of the learning controller.
-    accept_inaccurate : bool
-        Accept an ``optimal_inaccurate`` status.
 
     Returns
     -------
+    LMIResult
+        Unpacks as ``cost, phi_x, phi_u, V``; ``.report`` says which solver answered, with which
+        status and residual (:func:`solve_checked`).
     cost : float
         ``J`` (H2 norm, not squared) of the returned responses.
     phi_x : numpy.ndarray, shape (L, n, n)
@@ -94,9 +208,9 @@ def synthesize_lmi(prob, L, uncertainty, gamma, tau, paper_l1=False, solver="CLA
     Raises
     ------
     InfeasibleError
-        When the solver proves infeasibility (family ``"LMI reference"``).
+        When a solver proves infeasibility (family ``"LMI reference"``).
     SolverFailedError
-        On any other non-optimal status.
+        When no solver of the chain returns a point that passes the residual check.
     """
     if not isinstance(uncertainty, Uncertainty):
         raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
@@ -136,19 +250,9 @@ def synthesize_lmi(prob, L, uncertainty, gamma, tau, paper_l1=False, solver="CLA
     J = cp.norm(cp.hstack([cp.vec(Qh @ P, order="F") for P in Px]
                           + [cp.vec(Rh @ P, order="F") for P in Pu]))
     problem = cp.Problem(cp.Minimize(J), cons)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)   # "may be inaccurate": status below
-            problem.solve(solver=solver)
-    except cp.error.SolverError as exc:
-        raise SolverFailedError(f"{solver} failed on the LMI formulation of (3.6): {exc}") from None
-    if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        raise InfeasibleError(f"the LMI formulation of (3.6) is infeasible at gamma = {gamma}, "
-                              f"tau = {tau:g} ({problem.status})", family="LMI reference")
-    if problem.status != cp.OPTIMAL and not (accept_inaccurate
-                                             and problem.status == cp.OPTIMAL_INACCURATE):
-        raise SolverFailedError(f"LMI formulation of (3.6) ended with status {problem.status}")
+    report = solve_checked(problem, chain=REFERENCE_CHAIN if solver is None else ((solver, {}),),
+                           what=f"the LMI formulation of (3.6) at gamma = {gamma}, tau = {tau:g}")
     sv = float(s.value) if gamma is None else s
     phi_x = np.array([P.value for P in Px]) / sv
     phi_u = np.array([P.value for P in Pu]) / sv
-    return float(problem.value) / sv, phi_x, phi_u, np.asarray(V.value) / sv
+    return LMIResult((float(J.value) / sv, phi_x, phi_u, np.asarray(V.value) / sv), report)

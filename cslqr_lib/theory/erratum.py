@@ -168,7 +168,7 @@ def feasibility_limit(prob, L, paper_l1=False, seed=None, eps_hi=0.25, tol=1e-4,
     return lo
 
 
-def smallest_gamma(prob, uncertainty, L, solver="CLARABEL"):
+def smallest_gamma(prob, uncertainty, L, solver=None):
     """The smallest H-infinity term of (3.6) over all FIR responses of length ``L``.
 
     ``sqrt2 ||[eA2 Phi_x; eB2 Phi_u]||_Hinf + ||V||_2`` under the dynamics (3.4) only, by the
@@ -182,16 +182,17 @@ def smallest_gamma(prob, uncertainty, L, solver="CLARABEL"):
         Only its system is used.
     uncertainty : Uncertainty
     L : int
-    solver : str
-        cvxpy solver (``SolverFailedError`` if the SDP is not solved).
+    solver : str or None
+        One cvxpy solver instead of the reference's chain (the answer is accepted by its
+        residuals, :func:`cslqr_lib.analysis.lmi.solve_checked`; ``SolverFailedError`` if none
+        passes).
 
     Returns
     -------
     float
     """
     import cvxpy as cp
-    from ..errors import SolverFailedError
-    from ..analysis.lmi import hinf_lmi
+    from ..analysis.lmi import REFERENCE_CHAIN, hinf_lmi, solve_checked
     A, B, n, d = prob.system.A, prob.system.B, prob.n, prob.d
     u = uncertainty
     Px = [cp.Variable((n, n)) for _ in range(L)]
@@ -202,7 +203,6 @@ def smallest_gamma(prob, uncertainty, L, solver="CLARABEL"):
     cons += [Px[t + 1] == A @ Px[t] + B @ Pu[t] for t in range(L - 1)]
     cons += hinf_lmi([cp.vstack([u.eps_A_2 * Px[t], u.eps_B_2 * Pu[t]]) for t in range(L)], h, n)
     problem = cp.Problem(cp.Minimize(np.sqrt(2) * h + nu), cons)
-    problem.solve(solver=solver)
-    if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-        raise SolverFailedError(f"smallest_gamma SDP ended with status {problem.status}")
-    return float(problem.value)
+    solve_checked(problem, REFERENCE_CHAIN if solver is None else ((solver, {}),),
+                  what="the smallest-gamma SDP")
+    return float(np.sqrt(2) * h.value + nu.value)

@@ -178,7 +178,7 @@ class HinfSDP:
     seconds: float
 
 
-def hinf_sdp(res, uncertainty, n_grid=9, solver="CLARABEL"):
+def hinf_sdp(res, uncertainty, n_grid=9, solver=None):
     """``||[eps_A2 Phi_x; eps_B2 Phi_u]||_Hinf`` of ``res`` by the SDP, the certified bracket and a grid.
 
     Parameters
@@ -189,8 +189,9 @@ def hinf_sdp(res, uncertainty, n_grid=9, solver="CLARABEL"):
         Supplies ``eps_A_2``, ``eps_B_2``.
     n_grid : int
         Points of the coarse grid on ``[0, pi]``.
-    solver : str
-        cvxpy solver of the SDP.
+    solver : str or None
+        One cvxpy solver for the SDP instead of the reference's chain
+        (:func:`cslqr_lib.analysis.lmi.solve_checked`: accepted by its residuals).
 
     Returns
     -------
@@ -203,7 +204,8 @@ def hinf_sdp(res, uncertainty, n_grid=9, solver="CLARABEL"):
     h = cp.Variable(nonneg=True)
     sdp = cp.Problem(cp.Minimize(h), lmi.hinf_lmi([cp.Constant(g) for g in G], h, G.shape[2]))
     t0 = time.perf_counter()
-    sdp.solve(solver=solver)
+    lmi.solve_checked(sdp, lmi.REFERENCE_CHAIN if solver is None else ((solver, {}),),
+                      what="the H-infinity SDP")
     seconds = time.perf_counter() - t0
     lower, upper, omega = hinf_bounds(G)
     _, sig = sigma_on_grid(G, n_grid)
