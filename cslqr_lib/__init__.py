@@ -3,7 +3,7 @@ Recht, "Safely Learning to Control the Constrained Linear Quadratic Regulator"
 (ACC 2019). Equation numbers in docstrings are the paper's."""
 from .sls.constraints import l1_robustness, worst_case_values
 from .sls.controller import SLSController
-from .errors import DataError, InfeasibleError, SolverFailedError
+from .errors import DataError, InfeasibleError, SearchInconclusiveError, SolverFailedError
 from .theory.gap import GapDetails, robustness_gap, robustness_gap_details
 from .sls.norms import h2_norm, hinf_bounds, hinf_norm, l1_norm
 from .model.polytope import Polytope
@@ -19,7 +19,7 @@ from .model.systems import LinearSystem, Uncertainty, perturb, sample_in_uncerta
 
 __all__ = [
     "ConstrainedLQR", "DataError", "GapDetails", "InfeasibleError", "LearningHistory", "LinearSystem", "Polytope",
-    "SLSController", "SolverFailedError", "SynthesisResult", "Trajectory", "Uncertainty", "bootstrap_uncertainty",
+    "SLSController", "SearchInconclusiveError", "SolverFailedError", "SynthesisResult", "Trajectory", "Uncertainty", "bootstrap_uncertainty",
     "double_integrator",
     "h2_norm", "hinf_bounds", "hinf_norm", "l1_norm", "l1_robustness", "least_squares",
     "perturb", "robustness_gap", "robustness_gap_details", "safe_learning_loop", "sample_in_uncertainty", "simulate", "smallest_tau", "synthesize",

@@ -29,6 +29,16 @@ class SolverFailedError(RuntimeError):
     """Every solver tried (after retries) failed to return a certified answer."""
 
 
+class SearchInconclusiveError(SolverFailedError):
+    """A search found no feasible point and could not prove that there is none.
+
+    Raised instead of :class:`InfeasibleError` when part of the search space could not be
+    settled (its relaxation was feasible but no feasible point was found in it, down to the
+    search's resolution, or every solver failed there). The message lists what was tried and
+    the unsettled intervals.
+    """
+
+
 class DataError(ValueError):
     """Measured data cannot support an estimate or a data-driven error bound.
 

@@ -1,12 +1,17 @@
 """Why a robust synthesis is infeasible: the smallest achievable L1 term of (3.6), and the
 :class:`cslqr_lib.InfeasibleError` that names the constraint family that cannot be met."""
+import dataclasses
+
 import cvxpy as cp
 import numpy as np
 
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
 from . import rows, solver
 from .constraints import l1_robustness
-from .program import fir_state_responses
+from .program import MARGIN, fir_state_responses
+from .solver import ProvenInfeasible
+
+FREE = 1e4           # a family is "removed" by right-hand sides this many times larger
 
 _PROGRAMS = {}
 
@@ -64,8 +69,16 @@ def smallest_tau(prob, uncertainty, L, paper_l1=False):
     return float(problem.value)
 
 
-def infeasibility(design, tau=None, gamma=None, tau_min=None, tried=()):
-    """The :class:`InfeasibleError` for a robust synthesis that has no solution, naming the family.
+def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
+    """The :class:`InfeasibleError` for a robust synthesis that is proven to have no solution.
+
+    Called only with a proof: ``tau_min >= 1`` (the L1 family alone), ``tau < tau_min``, a
+    solver's certificate of infeasibility at the fixed ``tau``, or a :class:`Window` whose
+    intervals cover ``[tau_min, 1]`` and are all proven empty. The message checks the nominal
+    problem first (no model error: if it is infeasible too, the constraint sets themselves are
+    the cause), names the rows that bind (state, input or both: the relaxation with the other
+    family removed is still infeasible, or neither alone is), and suggests a longer FIR where the
+    smallest L1 term falls with ``L``.
 
     Parameters
     ----------
@@ -77,47 +90,139 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, tried=()):
         The fixed ``gamma`` tried, or ``None``.
     tau_min : float or None
         :func:`smallest_tau` if already known.
-    tried : sequence of float
-        The values of ``tau`` a search tried (each proven infeasible by a solver), for the message.
+    window : cslqr_lib.sls.search.Window or None
+        The proof over the whole window, when ``tau`` was searched.
 
     Returns
     -------
     InfeasibleError
         With ``family`` one of ``"L1 robustness (tau)"``, ``"H-infinity (gamma) / polytope
-        G^tau"``, ``"state/input polytope G^tau"``.
+        G^tau"``, ``"state/input polytope G_x, G_u (nominal): <rows>"``, ``"state/input polytope
+        G^tau: <rows>"`` (``<rows>`` is ``state rows``, ``input rows`` or ``state and input
+        rows``).
     """
     prob, unc, L = design.prob, design.unc, design.L
     if tau_min is None:
         tau_min = smallest_tau(prob, unc, L, design.paper_l1)
     eps = f"eps_A_inf = {unc.eps_A_inf:g}, eps_B_inf = {unc.eps_B_inf:g}"
+    longer = _longer_fir_hint(design, tau_min)
     if tau_min >= 1:
         return InfeasibleError(
             f"L1 robustness (tau): the smallest achievable L1 term of (3.6) is {tau_min:.4f} >= 1 "
             f"at {eps}, L = {L}; no tau < 1 works whatever the constraints. Reduce the model "
-            f"error (eps)" + ("" if design.paper_l1 else
-                              " or use paper_l1=True to reproduce the printed bound"),
-            family="L1 robustness (tau)")
+            f"error (eps){longer}", family="L1 robustness (tau)")
     if tau is not None and tau < tau_min:
         return InfeasibleError(
             f"L1 robustness (tau): tau = {tau:g} is below the smallest achievable L1 term "
             f"{tau_min:.4f} at {eps}; use tau > {tau_min:.4f} or let synthesize optimise tau",
             family="L1 robustness (tau)")
     if tau is not None:
-        what = f"tau = {tau:g}"
-    elif tried:
-        # Each tried tau was proven infeasible; between them the search assumes the unimodality
-        # of the paper's footnote, so a window narrower than the probes could have been missed.
-        what = (f"each of the {len(tried)} values of tau tried in [{min(tried):.4g}, "
-                f"{max(tried):.4g}] (tau_min = {tau_min:.4g})")
+        what, proof = f"tau = {tau:g}", "a solver's certificate of infeasibility"
     else:
-        what = f"tau in [{tau_min:.3f}, 1)"
+        what = f"any tau in [{tau_min:.4g}, 1)"
+        proof = (f"{len(window.proven_empty)} intervals covering [{tau_min:.4g}, 1], each proven "
+                 "empty by a solver's certificate for its relaxation (L1 level at its right end, "
+                 "tightening at its left end)")
+    margin = f"up to the solver margin of {MARGIN:g} relative"
     if gamma is not None:
         return InfeasibleError(
             f"H-infinity (gamma) with polytopes: no FIR response meets gamma = {gamma:g} together "
-            f"with the tightened constraints G^tau at {what}; raise gamma or let synthesize "
-            "optimise it", family="H-infinity (gamma) / polytope G^tau")
+            f"with the tightened constraints G^tau at {what} (proof: {proof}, {margin}); raise "
+            "gamma or let synthesize optimise it", family="H-infinity (gamma) / polytope G^tau")
+    nominal = _nominal_rows(design)
+    if nominal:
+        return InfeasibleError(
+            f"state/input polytope G_x, G_u: even without model error (Proposition 2.1 on the "
+            f"estimate, FIR length L = {L}, sigma_w = {design.sigma_w:g}) the {nominal} cannot be "
+            f"met from x0 = {np.array2string(prob.x0, precision=4)}, so no eps > 0 can be; "
+            "enlarge X or U, reduce sigma_w, sigma_eta or ||x0||, or increase L",
+            family=f"state/input polytope G_x, G_u (nominal): {nominal}")
+    rows = _robust_rows(design, tau if tau is not None else tau_min,
+                        tau if tau is not None else 1.0, gamma)
     return InfeasibleError(
-        f"state/input polytope G_x^tau, G_u^tau: the tightening tau/(1-tau) max(sigma_w, "
-        f"||x0||_inf) leaves no feasible response at {what} ({eps}, sigma_w = "
-        f"{design.sigma_w:g}, x0 = {np.array2string(prob.x0, precision=4)}); reduce eps, "
-        "sigma_eta or ||x0||, or enlarge X and U", family="state/input polytope G^tau")
+        f"state/input polytope G^tau: the nominal problem is feasible, but the tightening "
+        f"tau/(1-tau) max(sigma_w, ||x0||_inf) leaves no feasible response at {what}: the "
+        f"{rows} bind ({eps}, sigma_w = {design.sigma_w:g}, x0 = "
+        f"{np.array2string(prob.x0, precision=4)}; proof: {proof}, {margin}); reduce eps, "
+        f"sigma_eta or ||x0||, or enlarge {_which_set(rows)}{longer}",
+        family=f"state/input polytope G^tau: {rows}")
+
+
+def inconclusive(design, tau_min, window, tried, failures):
+    """The :class:`SearchInconclusiveError` of a tau search that found no feasible ``tau`` and
+    could not prove that there is none.
+
+    Parameters
+    ----------
+    design : cslqr_lib.sls.synthesis.Design
+    tau_min : float
+    window : cslqr_lib.sls.search.Window
+        Its ``unsettled`` intervals are listed.
+    tried : sequence of float
+        The values of ``tau`` evaluated (none feasible).
+    failures : sequence of float
+        Those at which every solver failed.
+
+    Returns
+    -------
+    SearchInconclusiveError
+    """
+    open_ = ", ".join(f"[{a:.6g}, {b:.6g}]" for a, b in sorted(window.unsettled)[:6])
+    failed = (f"; every solver failed at tau = {', '.join(f'{t:.4g}' for t in failures)}"
+              if failures else "")
+    return SearchInconclusiveError(
+        f"synthesize: no feasible tau found and infeasibility not proven: {len(tried)} values of "
+        f"tau tried in [{tau_min:.4g}, 1) were infeasible{failed}; "
+        f"{len(window.proven_empty)} intervals were proven empty, but {len(window.unsettled)} "
+        f"could not be settled ({open_}). A feasible window, if any, lies there: pass tau= "
+        "inside one of them, or loosen the constraints")
+
+
+def _nominal_rows(design):
+    """``""`` when the nominal FIR problem (no model error) is feasible; otherwise which rows
+    cannot be met (:func:`_rows_that_bind` on the nominal program)."""
+    # The design's nominal twin (same data, no model error), built by the design's own class.
+    nominal = type(design)(design.prob, design.L, None, design.sigma_eta, chain=design.chain)
+    base = nominal.numbers()
+    try:
+        nominal.solve(base)
+        return ""
+    except ProvenInfeasible:
+        return _rows_that_bind(nominal, base)
+    except SolverFailedError:
+        return ""
+
+
+def _robust_rows(design, a, b, gamma):
+    """Which rows make the relaxation ``R(a, b)`` of (3.6) infeasible (:func:`_rows_that_bind`)."""
+    return _rows_that_bind(design, design.relaxation(a, b, gamma))
+
+
+def _rows_that_bind(design, numbers):
+    """``"state rows"`` or ``"input rows"`` when the program at ``numbers`` stays infeasible with
+    the *other* family removed (its right-hand sides made :data:`FREE` times larger), else
+    ``"state and input rows"`` (neither alone is proven infeasible)."""
+    alone = []
+    for name, other in (("state rows", "b_u"), ("input rows", "b_x")):
+        b = getattr(numbers, other)
+        free = dataclasses.replace(numbers, **{other: FREE * np.maximum(np.abs(b), 1.0)})
+        try:
+            design.solve(free, rtol=1e-2)
+        except ProvenInfeasible:
+            alone.append(name)
+        except SolverFailedError:
+            pass
+    return alone[0] if len(alone) == 1 else "state and input rows"
+
+
+def _which_set(rows):
+    return {"state rows": "X", "input rows": "U"}.get(rows, "X and U")
+
+
+def _longer_fir_hint(design, tau_min):
+    """``"; or increase L (...)"`` when the smallest L1 term is smaller at ``2 L``."""
+    longer = smallest_tau(design.prob, design.unc, 2 * design.L, design.paper_l1)
+    if longer < tau_min * 0.99:
+        return (f", or increase L (the smallest L1 term is {longer:.4f} at L = {2 * design.L}"
+                f" against {tau_min:.4f} at L = {design.L})")
+    return ""

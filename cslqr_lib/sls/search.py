@@ -18,15 +18,29 @@ points :data:`PROBES` (fractions of ``[tau_min, 1)``) are tried towards ``tau_mi
 tightening ``tau/(1-tau)`` is the usual cause, and the feasible window can be very narrow just
 above ``tau_min``), then above the start. When a slope is unavailable the search falls back to
 golden section on the values.
+
+Probes are points, and a window narrower than their spacing can lie between two of them. When
+no probe is feasible, :func:`locate_window` covers ``[tau_min, 1]`` by intervals and settles each
+one with a convex relaxation: if (3.6) is feasible at some ``tau`` in ``[a, b]``, the same
+response satisfies the L1 constraint at level ``b`` (the L1 term is at most ``tau <= b``) and
+the tightening at ``a`` (``c(tau) = tau/(1-tau)`` grows with ``tau`` and multiplies a
+nonnegative norm, so ``c(a) <= c(tau)`` only loosens it). That program, ``R(a, b)``, is the same
+compiled program with other numbers. ``R(a, b)`` infeasible proves ``[a, b]`` empty; otherwise
+the exact program is tried at the midpoint and the interval split there. Either a
+feasible ``tau`` is found, or every interval is proven empty (then infeasibility is proven for
+all of ``[tau_min, 1)``), or intervals shorter than the resolution remain unsettled (then
+nothing is claimed).
 """
 import math
+from dataclasses import dataclass, field
 
 START = 0.3                   # first evaluation at tau_min + START (1 - tau_min)
 PROBES = (0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.6, 0.85)
 GOLDEN = (math.sqrt(5) - 1) / 2
 
 
-def minimise_over_tau(evaluate, tau_min, start=None, xtol=2e-3, ftol=1e-4, max_evals=24):
+def minimise_over_tau(evaluate, tau_min, start=None, xtol=2e-3, ftol=1e-4, max_evals=24,
+                      known=None):
     """Approximately minimise a unimodal function of ``tau`` on ``[tau_min, 1)``.
 
     Parameters
@@ -43,7 +57,9 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=2e-3, ftol=1e-4, max_e
     ftol : float
         Stop when the slope times the bracket width is below ``ftol`` times the value.
     max_evals : int
-        Evaluation budget.
+        Evaluation budget (points in ``known`` count).
+    known : dict or None
+        ``tau -> (value, slope)`` already evaluated (e.g. by :func:`locate_window`).
 
     Returns
     -------
@@ -54,7 +70,7 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=2e-3, ftol=1e-4, max_e
     """
     span = 1.0 - tau_min
     hi_end = 1.0 - 1e-6 * span
-    seen = {}
+    seen = dict(known or {})
 
     def ev(t):
         if t not in seen:
@@ -121,3 +137,78 @@ def _next_point(seen, best, lo, hi):
     else:
         t = best - 0.5 * (best - lo) if gb > 0 else best + 0.5 * (hi - best)
     return min(max(t, lo + guard), hi - guard)
+
+
+@dataclass
+class Window:
+    """What :func:`locate_window` established about the feasible ``tau`` of (3.6).
+
+    Attributes
+    ----------
+    tau : float or None
+        A feasible ``tau`` (``None`` when none was found).
+    proven_empty : list of (float, float)
+        Intervals ``[a, b]`` whose relaxation ``R(a, b)`` a solver proved infeasible.
+    unsettled : list of (float, float)
+        Intervals neither proven empty nor found feasible (shorter than the resolution, or
+        the budget ran out, or every solver failed on them).
+    n_relaxations : int
+        Relaxations solved.
+    """
+
+    tau: float = None
+    proven_empty: list = field(default_factory=list)
+    unsettled: list = field(default_factory=list)
+    n_relaxations: int = 0
+
+
+def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxations=60):
+    """Find a feasible ``tau`` in ``[tau_min, 1]``, or prove there is none (module docstring).
+
+    Parameters
+    ----------
+    evaluate : callable(tau) -> (value, slope)
+        The exact program at ``tau`` (``inf`` where infeasible), as for :func:`minimise_over_tau`.
+    relax : callable(a, b) -> float
+        The relaxation ``R(a, b)``: ``inf`` when a solver proves it infeasible, a finite number
+        when it has a point, ``nan`` when every solver fails.
+    tau_min : float
+        Left end (below it the L1 constraint alone is infeasible).
+    known : dict
+        ``tau -> (value, slope)`` evaluated so far (all infeasible); updated in place.
+    resolution : float
+        Intervals shorter than ``resolution (1 - tau_min)`` are not split further.
+    max_relaxations : int
+        Budget of relaxations.
+
+    Returns
+    -------
+    Window
+    """
+    span = 1.0 - tau_min
+    cuts = sorted({tau_min, 1.0, *(t for t in known if tau_min < t < 1.0)})
+    queue = list(zip(cuts[:-1], cuts[1:]))
+    out = Window()
+    while queue:
+        queue.sort(key=lambda ab: ab[0] - ab[1])          # widest first
+        a, b = queue.pop(0)
+        if out.n_relaxations >= max_relaxations:
+            out.unsettled.append((a, b))
+            continue
+        out.n_relaxations += 1
+        if relax(a, b) == math.inf:
+            out.proven_empty.append((a, b))
+            continue
+        if b - a <= resolution * span:
+            out.unsettled.append((a, b))
+            continue
+        # Bisect. (The L1 term of R(a, b)'s point is no guide: nothing in R(a, b) penalises an
+        # L1 term up to b, so the solver's point sits near b whatever the window.)
+        t = 0.5 * (a + b)
+        if t not in known:
+            known[t] = evaluate(t)
+        if math.isfinite(known[t][0]):
+            out.tau = t
+            return out
+        queue += [(a, t), (t, b)]
+    return out

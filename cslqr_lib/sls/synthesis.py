@@ -14,6 +14,7 @@ How (3.6) is solved (details in the modules named):
   (:mod:`cslqr_lib.sls.search`), with loose solves (every point still certified) and one tight
   solve at the chosen ``tau``.
 """
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -28,12 +29,13 @@ from . import constraints as cons
 from . import diagnose, loop
 from .diagnose import smallest_tau
 from .program import Numbers, Structure, get_program
-from .search import minimise_over_tau
+from .search import locate_window, minimise_over_tau
 from .solver import SOLVER_CHAIN, ProvenInfeasible
 
 GAP_WARN = 1e-3       # warn when the optimised bound is this far above its lower bound
 SEARCH_RTOL = 1e-3    # relative tolerance of the solves inside the tau search
 FINAL_RTOL = 1e-4     # ... and of the solve at the chosen tau
+RELAX_RTOL = 1e-2     # ... and of the relaxations that settle the feasible window
 
 
 @dataclass
@@ -175,6 +177,23 @@ class Design:
                        sigma=self.sigma_w, c_tau=tau / (1 - tau) * self.m0,
                        c_tau_rate=self.m0 / (1 - tau) ** 2, eps=eps, tau=tau, level=level)
 
+    def relaxation(self, a, b, gamma=None):
+        """The numbers of the relaxation ``R(a, b)`` of (3.6) over ``tau in [a, b]``: the L1
+        level ``b`` with the tightening of ``a`` (:func:`cslqr_lib.sls.search.locate_window`).
+
+        Parameters
+        ----------
+        a, b : float
+            ``tau_min <= a < b <= 1``.
+        gamma : float or None
+            Fixed H-infinity level, or ``None``.
+
+        Returns
+        -------
+        Numbers
+        """
+        return dataclasses.replace(self.numbers(a, gamma), tau=b, c_tau_rate=0.0)
+
     def solve(self, numbers, **kw):
         """:func:`cslqr_lib.sls.loop.solve` on this design's program with this chain.
 
@@ -312,8 +331,12 @@ def _optimise_tau(design, gamma):
     A ``tau`` at which every solver fails (this happens just inside the edge of the feasible
     window, where the program is nearly infeasible) is treated by the search like an infeasible
     one: an edge of the window it explores. The answer is then certified but may not be the
-    minimiser; ``info["tau_failures"]`` lists those points. Only when no ``tau`` gives an answer
-    does the failure propagate.
+    minimiser; ``info["tau_failures"]`` lists those points.
+
+    When no probe is feasible, :func:`cslqr_lib.sls.search.locate_window` settles the window
+    with relaxations: a feasible ``tau`` found there restarts the search;
+    :class:`cslqr_lib.InfeasibleError` is raised only when every interval of ``[tau_min, 1]`` is
+    proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some could not be settled.
     """
     tau_min = diagnose.smallest_tau(design.prob, design.unc, design.L, design.paper_l1)
     if tau_min >= 1:
@@ -335,15 +358,30 @@ def _optimise_tau(design, gamma):
         points[t] = pt
         return pt.value * scale, pt.slope * scale
 
+    def relax(a, b):
+        # R(a, b) of locate_window: any certified point will do, so the cut loop stops early.
+        try:
+            pt = design.solve(design.relaxation(a, b, gamma), rtol=RELAX_RTOL)
+        except ProvenInfeasible:
+            count[0] += 1
+            return math.inf
+        except SolverFailedError:
+            count[0] += len(design.chain or SOLVER_CHAIN)
+            return math.nan
+        count[0] += pt.n_solves
+        return pt.value
+
     t_best, evals = minimise_over_tau(evaluate, tau_min)
-    if t_best is None or t_best not in points:
-        if failures:
-            raise SolverFailedError(
-                f"synthesize: no tau in [{tau_min:.4g}, 1) gave a certified answer; at "
-                f"{', '.join(f'{t:.4g}' for t in sorted(failures))} "
-                f"{next(iter(failures.values()))} (the program is nearly infeasible there: "
-                "loosen the constraints, lower sigma_eta or eps, or pass tau explicitly)") from None
-        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, tried=sorted(evals))
+    window = None
+    if t_best not in points:              # no probe was feasible: settle the whole window
+        window = locate_window(evaluate, relax, tau_min, evals)
+        if window.tau is not None:
+            t_best, evals = minimise_over_tau(evaluate, tau_min, start=window.tau, known=evals,
+                                              max_evals=len(evals) + 24)
+    if t_best not in points:
+        if window.unsettled:
+            raise diagnose.inconclusive(design, tau_min, window, sorted(evals), sorted(failures))
+        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=window)
     try:
         pt = design.solve(design.numbers(t_best, gamma), rtol=FINAL_RTOL)
         count[0] += pt.n_solves
