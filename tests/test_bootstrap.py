@@ -1,5 +1,7 @@
 """Data-driven error bounds (cslqr_lib.learning): least squares (5.2) and its checks, the
-bootstrap of its errors, and its coverage over many trials on two plants."""
+residual bootstrap of its errors, and its coverage over many trials on two plants, checked by
+cslqr_lib.learning.coverage_check (the number of trials and why: the comment above the
+coverage tests)."""
 import numpy as np
 import pytest
 from scipy import stats
@@ -7,7 +9,7 @@ from scipy import stats
 import cslqr_lib as cl
 from cslqr_lib.errors import DataError
 from cslqr_lib.learning import bootstrap as bs
-from cslqr_lib.learning import inputs
+from cslqr_lib.learning import coverage_check, inputs
 from cslqr_lib.learning.least_squares import (check_data, excitation, least_squares,
                                               least_squares_batch)
 from cslqr_lib.model import section6
@@ -222,33 +224,70 @@ def test_deterministic_given_rng(di_learning):
 
 
 # ---------------------------------------------------------------- coverage over many trials
+#
+# How many trials, and why (cslqr_lib.learning.coverage_check). Each trial is an independent
+# trajectory with its own bootstrap, so the number covered is Binomial(n, p), p the bound's true
+# coverage. The check passes only when an exact one-sided binomial test rejects "p <= c - m" at
+# alpha = 1e-3 (margin m = 0.05): a bound that covers 0.85 or less at a stated 0.9 (0.90 or less
+# at 0.95) passes with probability at most 1e-3, i.e. fails with probability >= 0.999. n is the
+# smallest for which a bound at its stated level passes with probability >= 0.99
+# (coverage_check.trials_needed): 1287 trials at c = 0.9 (a pass needs >= 1133 covered, 88.0 %),
+# 807 at c = 0.95 (>= 752, 93.2 %). The former check (200 trials, fail only when a binomial test
+# puts the coverage below c at 1e-3) passed a true coverage of 0.85 at c = 0.9 with probability
+# 0.81. One bootstrap costs about 5 ms here, so the five checks take about 30 s.
 
-def _coverage(system, K, T, confidence, method, trials=200, n_boot=200, seed=0):
-    """Fraction of trials whose four true errors all lie below the bootstrap bound, and the
-    median over trials of the bootstrap's ratio quantile divided by the oracle one (the
-    quantile over trials of max_j true error_j / bootstrap median_j)."""
-    x, u = _trajectories(system, K, T, trials, seed)
-    rng = np.random.default_rng(seed + 1)
-    covered, true_ratio, q_boot = 0, [], []
-    for i in range(trials):
-        r = bs.bootstrap_estimate(x[i], u[i], confidence, n_boot, rng,
-                                  controller=K if method == "closed-loop" else None, method=method)
-        err = bs.error_norms(r.A_hat - system.A, r.B_hat - system.B)
-        eps = np.array([getattr(r.uncertainty, f) for f in bs.FIELDS])
-        covered += bool(np.all(err <= eps))
-        true_ratio.append(np.max(err / r.medians))
-        q_boot.append(r.ratio_quantile)
-    inflation = np.median(q_boot) / np.quantile(true_ratio, confidence)
-    return covered, inflation
+MARGIN, ALPHA, POWER = 0.05, 1e-3, 0.99
 
 
-def _check(covered, trials, confidence, inflation, label):
-    rate = covered / trials
-    p_low = stats.binomtest(covered, trials, confidence, alternative="less").pvalue
-    print(f"{label}: coverage {rate:.3f} at confidence {confidence} "
-          f"({rate - confidence:+.3f}), bound / oracle {inflation:.2f}")
-    # Not significantly below the stated confidence (binomial test at 99.9 %) ...
-    assert p_low > 1e-3, f"{label}: coverage {rate:.3f} below {confidence} (p = {p_low:.2g})"
+def _trials(confidence):
+    """The number of trials of a check at ``confidence`` (the reasoning above)."""
+    n = coverage_check.trials_needed(confidence, MARGIN, ALPHA, POWER)
+    assert n == {0.9: 1287, 0.95: 807}[confidence]                 # the numbers quoted above
+    return n
+
+
+_RUNS = {}
+
+
+def _coverage_runs(system, K, T, confidence, method, seed=0):
+    """One bootstrap per independent trajectory: the true errors (N, 4), the bootstrap budgets
+    (N, 4), the bootstrap medians (N, 4) and ratio quantiles (N,), for N = _trials(confidence)
+    trials (cached: the shrunk-bound test reuses them)."""
+    key = (id(system), T, confidence, method, seed)
+    if key not in _RUNS:
+        trials = _trials(confidence)
+        x, u = _trajectories(system, K, T, trials, seed)
+        rng = np.random.default_rng(seed + 1)
+        out = np.empty((trials, 3, 4))
+        q = np.empty(trials)
+        for i in range(trials):
+            r = bs.bootstrap_estimate(x[i], u[i], confidence, 200, rng, method=method,
+                                      controller=K if method == "closed-loop" else None)
+            out[i, 0] = bs.error_norms(r.A_hat - system.A, r.B_hat - system.B)
+            out[i, 1] = [getattr(r.uncertainty, f) for f in bs.FIELDS]
+            out[i, 2] = r.medians
+            q[i] = r.ratio_quantile
+        _RUNS[key] = (out[:, 0], out[:, 1], out[:, 2], q)
+    return _RUNS[key]
+
+
+def _check(runs, confidence, label, scale=1.0):
+    """The coverage check of the bound ``scale * budgets`` and the bound / oracle ratio (the
+    median bootstrap ratio quantile over the quantile, over trials, of max_j error_j /
+    median_j: the ratio that would cover exactly ``confidence``)."""
+    err, eps, med, q = runs
+    result = coverage_check.coverage_check(np.all(err <= scale * eps, axis=1), None, confidence,
+                                           MARGIN, ALPHA)
+    inflation = np.median(q) / np.quantile(np.max(err / med, axis=1), confidence)
+    print(f"{label}: {result.summary()}; bound / oracle {inflation:.2f}")
+    return result, inflation
+
+
+def _assert_covers(runs, confidence, label):
+    result, inflation = _check(runs, confidence, label)
+    # Not more than the margin below the stated confidence (the check above) ...
+    assert result.passed, f"{label}: {result.summary()}"
+    assert result.power >= POWER
     # ... and not vacuous: the bound is within 30 % of the one that covers exactly.
     assert 0.8 < inflation < 1.3, f"{label}: bound / oracle = {inflation:.2f}"
 
@@ -256,13 +295,62 @@ def _check(covered, trials, confidence, inflation, label):
 @pytest.mark.parametrize("method", ["closed-loop", "input-model"])
 def test_coverage_double_integrator(di_learning, method):
     di, K = di_learning
-    covered, inflation = _coverage(di, K, T=50, confidence=0.9, method=method)
-    _check(covered, 200, 0.9, inflation, f"double integrator, SLS controller, {method}, T = 50")
+    _assert_covers(_coverage_runs(di, K, 50, 0.9, method), 0.9,
+                   f"double integrator, SLS controller, {method}, T = 50")
 
 
 @pytest.mark.parametrize("method,T", [("closed-loop", 60), ("input-model", 60),
                                       ("fixed-design", 300)])
 def test_coverage_plant3(plant3_static, method, T):
     plant, K = plant3_static
-    covered, inflation = _coverage(plant, K, T=T, confidence=0.95, method=method)
-    _check(covered, 200, 0.95, inflation, f"3-state plant, static gain, {method}, T = {T}")
+    _assert_covers(_coverage_runs(plant, K, T, 0.95, method), 0.95,
+                   f"3-state plant, static gain, {method}, T = {T}")
+
+
+def test_coverage_check_fails_on_a_shrunk_bound(di_learning):
+    """The check can fail: the same trials as the closed-loop check of the double integrator,
+    with every bootstrap budget halved, fail it (and so would any bound that covers 0.85 or
+    less, with probability >= 0.999); a slightly shrunk bound that still covers above 0.85 with
+    room to spare passes."""
+    di, K = di_learning
+    runs = _coverage_runs(di, K, 50, 0.9, "closed-loop")
+    half, _ = _check(runs, 0.9, "double integrator, budgets x 0.5", scale=0.5)
+    assert not half.passed and half.coverage < 0.85
+    # the shrink at which it starts to fail: coverage drops through the critical count
+    scales = np.linspace(0.5, 1.0, 51)
+    passed = [_check(runs, 0.9, f"x {s:.2f}", scale=s)[0].passed for s in scales]
+    assert passed[-1] and not passed[0] and passed == sorted(passed)   # monotone in the scale
+
+
+def test_coverage_check_operating_characteristics():
+    """The decision's two error rates, exactly: a coverage of c - m passes with probability at
+    most alpha at any number of trials; at the stated level it passes with probability >= 0.99
+    at the trials used above; and the former check's numbers."""
+    for c in (0.9, 0.95):
+        n = _trials(c)
+        for trials in (30, 200, n, 5000):
+            assert coverage_check.pass_probability(trials, c - MARGIN, c, MARGIN, ALPHA) <= ALPHA
+        assert coverage_check.pass_probability(n, c, c, MARGIN, ALPHA) >= POWER
+        assert coverage_check.pass_probability(n - 20, c, c, MARGIN, ALPHA) < POWER
+        k = coverage_check.critical_count(n, c - MARGIN, ALPHA)
+        assert coverage_check.coverage_check(k, n, c).passed
+        assert not coverage_check.coverage_check(k - 1, n, c).passed
+        assert not coverage_check.coverage_check(30, 30, c).passed  # 30 trials cannot show it
+    # the former check passed an observed 0.80 at n = 30 and 0.895 at n = 200 for c = 0.95
+    assert stats.binomtest(24, 30, 0.95, alternative="less").pvalue > 1e-3
+    assert stats.binomtest(179, 200, 0.95, alternative="less").pvalue > 1e-3
+    assert not coverage_check.coverage_check(179, 200, 0.95).passed
+    flags = np.r_[np.ones(1200, bool), np.zeros(87, bool)]
+    assert coverage_check.coverage_check(flags, None, 0.9).covered == 1200
+    for kwargs, error, match in ((dict(covered=5, trials=4), ValueError, "covered must lie"),
+                                 (dict(covered=2.5, trials=4), TypeError, "covered must be"),
+                                 (dict(covered=np.ones(3), trials=None), TypeError, "bool"),
+                                 (dict(covered=flags, trials=10), ValueError, "trials = 10"),
+                                 (dict(covered=3, trials=4, confidence=1.2), ValueError,
+                                  "confidence"),
+                                 (dict(covered=3, trials=4, margin=0.95), ValueError, "margin"),
+                                 (dict(covered=3, trials=4, alpha=0), ValueError, "alpha")):
+        args = dict(confidence=0.9)
+        args.update(kwargs)
+        with pytest.raises(error, match=match):
+            coverage_check.coverage_check(**args)

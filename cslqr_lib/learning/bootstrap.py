@@ -1,8 +1,13 @@
 """Data-driven error bounds for least squares (5.2): the bootstrap that the paper's footnote to
-Theorem 5.1 points to (Efron and Tibshirani), in the form that Dean, Mania, Matni, Recht and Tu,
-"On the sample complexity of the linear quadratic regulator" (Found. Comput. Math. 2020), use
-for their data-dependent bound: a parametric bootstrap (re-simulate with the fitted model and
-resampled noise, refit, take a quantile of the errors), here on one closed-loop trajectory.
+Theorem 5.1 points to (Efron and Tibshirani), here a *residual bootstrap* (model-based
+resampling) on one closed-loop trajectory: the fit's residuals, centred and inflated for the
+degrees of freedom, are resampled with replacement and drive a re-simulation of the closed loop
+on the *fitted* model; each replicate is refitted, and the bound is a quantile of the
+replicates' errors. The outer shape (re-simulate on the fitted model, refit, take a quantile)
+is that of the data-dependent bound of Dean, Mania, Matni, Recht and Tu, "On the sample
+complexity of the linear quadratic regulator" (Found. Comput. Math. 2020); the noise is not
+drawn from a fitted parametric distribution (which would make it a parametric bootstrap) but
+taken from the data's own residuals, so nothing about the shape of the noise is assumed.
 
 From one trajectory ``x`` (T+1, n), ``u`` (T, d) of the learning controller ``u = K x + eta``
 (5.1), :func:`bootstrap_uncertainty` returns an :class:`~cslqr_lib.Uncertainty` whose four
@@ -38,6 +43,7 @@ from ..analysis.closed_loop import closed_loop
 from ..errors import DataError
 from ..model.systems import LinearSystem, Uncertainty
 from ..theory.estimation import simulate_batch
+from ..validation import MAX_STEPS, as_bool, as_positive_int, as_rng
 from .checks import check_bootstrap_args
 from .inputs import fit_input_model, recover_excitation
 from .least_squares import (as_trajectory, check_data, excitation, least_squares_batch,
@@ -182,6 +188,14 @@ class BootstrapResult:
         return LinearSystem(self.A_hat, self.B_hat)
 
 
+def _check_options(rng, resample_eta, input_lags, min_length):
+    as_bool(resample_eta, "resample_eta")
+    as_positive_int(input_lags, "input_lags", MAX_STEPS)
+    if min_length is not None:
+        as_positive_int(min_length, "min_length", MAX_STEPS)
+    return as_rng(rng)
+
+
 def _check_args(confidence, n_boot, method, controller, min_excitation):
     confidence, n_boot = check_bootstrap_args(confidence, n_boot, min_excitation)
     if method is None:
@@ -230,8 +244,11 @@ def bootstrap_estimate(x, u, confidence=0.95, n_boot=200, rng=None, controller=N
     eps_A_inf and ||B_hat - B*||_inf <= eps_B_inf) ~= confidence``: one simultaneous statement
     about all four (:func:`joint_quantile`), not four separate ones. It is approximate: valid as
     ``T`` and ``n_boot`` grow for a stable closed loop, and checked at finite ``T`` by
-    ``tests/test_bootstrap.py`` and ``benchmarks/bootstrap.py`` (the closed-loop and
-    input-model methods cover at or slightly above the stated confidence).
+    ``tests/test_bootstrap.py`` (on two plants, every method: the coverage is not more than
+    0.05 below the stated confidence, by the exact test of
+    :func:`~cslqr_lib.learning.coverage_check.coverage_check` over 807 to 1287 trials) and
+    ``benchmarks/bootstrap.py`` (more lengths and levels; the closed-loop and input-model
+    methods cover at or slightly above the stated confidence).
 
     **Method.** (1) The data are checked, in order: types, shapes, finite values,
     ``T >= min_length``, excitation (:func:`~cslqr_lib.learning.least_squares.check_data`).
@@ -297,6 +314,7 @@ def bootstrap_estimate(x, u, confidence=0.95, n_boot=200, rng=None, controller=N
     """
     confidence, n_boot, method = _check_args(confidence, n_boot, method, controller,
                                              min_excitation)
+    rng = _check_options(rng, resample_eta, input_lags, min_length)
     x, u = as_trajectory(x, u)
     n, d = x.shape[1], u.shape[1]
     x, u = check_data(x, u, min_transitions(n, d) if min_length is None else min_length,
@@ -325,7 +343,7 @@ def bootstrap_estimate(x, u, confidence=0.95, n_boot=200, rng=None, controller=N
         norms = np.linalg.norm(Z, axis=0)
         Zs = Z / norms
         # theta* - theta_hat = (Z^T Z)^{-1} Z^T R*, solved in unit-norm column coordinates.
-        D = np.linalg.solve(Zs.T @ Zs, np.einsum("tp,btn->bpn", Zs, W)) / norms[:, None]
+        D = np.linalg.solve(Zs.T @ Zs, Zs.T @ W) / norms[:, None]
         errors = error_norms(np.swapaxes(D[:, :n], 1, 2), np.swapaxes(D[:, n:], 1, 2))
     if not np.all(np.isfinite(errors)):
         raise DataError("the bootstrap replicates produced NaN or inf errors (a numerically "

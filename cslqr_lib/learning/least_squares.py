@@ -15,18 +15,14 @@ eq. 5.1) or a coordinate never moves.
 import numpy as np
 
 from ..errors import DataError
+from ..validation import as_real_array
 
 #: Excitation below which least squares (5.2) calls the data rank deficient.
 RANK_TOL = 1e-12
 
 
 def _as_array(value, name):
-    if value is None or isinstance(value, (str, bytes)):
-        raise TypeError(f"{name} must be a numeric array, got {type(value).__name__}")
-    try:
-        return np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a numeric array: {exc}") from None
+    return as_real_array(value, name)
 
 
 def as_trajectory(x, u, n=None, d=None):
@@ -235,8 +231,9 @@ def least_squares_batch(x, u):
                         reason="non-finite")
     n = x.shape[2]
     Z = np.concatenate([x[:, :-1], u], axis=2)                     # (N, T, p)
-    G = np.einsum("nti,ntj->nij", Z, Z)
-    H = np.einsum("nti,ntj->nij", Z, x[:, 1:])                     # (N, p, n)
+    Zt = np.swapaxes(Z, 1, 2)
+    G = Zt @ Z                                                     # (N, p, p), batched BLAS
+    H = Zt @ x[:, 1:]                                              # (N, p, n)
     scale = np.sqrt(np.einsum("nii->ni", G))                       # column norms (N, p)
     if np.any(scale == 0):
         raise DataError("a regressor column is identically zero in some trajectory",

@@ -9,7 +9,9 @@ depend on which worker ran it.
   into arrays with a leading trial axis.
 * :func:`bootstrap_coverage`: the closed-loop bootstrap bound against the true error of least
   squares (5.2) on trajectories of one learning controller, for several lengths ``T``, with
-  Theorem 5.1's bound (constant 1) at the same ``T`` for comparison.
+  Theorem 5.1's bound (constant 1) at the same ``T`` for comparison; its
+  :meth:`CoverageResult.check` is the statistical check of the coverage
+  (:mod:`cslqr_lib.learning.coverage_check`).
 """
 from dataclasses import dataclass
 
@@ -21,6 +23,7 @@ from ..theory.estimation import response_constants, simulate_batch, uniform_nois
 from ..theory.estimation_bounds import theorem_5_1_bound
 from ..validation import as_positive_int
 from .bootstrap import bootstrap_estimate, error_norms
+from .coverage_check import ALPHA, MARGIN, coverage_check
 from .history import LoopSummary
 from .loop import safe_learning_loop
 
@@ -161,6 +164,26 @@ class CoverageResult:
     def coverage(self):
         """Fraction of trials covered per ``T``, shape (K,)."""
         return self.covered.mean(axis=0)
+
+    def check(self, margin=MARGIN, alpha=ALPHA):
+        """The statistical check of the coverage at each ``T``: fails when it is more than
+        ``margin`` below ``confidence``
+        (:func:`~cslqr_lib.learning.coverage_check.coverage_check`).
+
+        Parameters
+        ----------
+        margin : float
+            The margin ``m``.
+        alpha : float
+            Level of the exact test.
+
+        Returns
+        -------
+        tuple of CoverageCheck
+            One per entry of ``Ts``.
+        """
+        return tuple(coverage_check(self.covered[:, k], None, self.confidence, margin, alpha)
+                     for k in range(len(self.Ts)))
 
     def slope(self, j=None):
         """Log-log slope of the median bootstrap bound against ``T`` (Theorem 5.1: -1/2).
