@@ -12,11 +12,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from scipy import stats  # noqa: E402
 
 import cslqr_lib as cl  # noqa: E402
 from cslqr_lib.analysis.closed_loop import true_cost  # noqa: E402
 from cslqr_lib.learning import bootstrap as bs  # noqa: E402
+from cslqr_lib.learning import coverage_check  # noqa: E402
 from cslqr_lib.learning import loop as loop_module  # noqa: E402
 from cslqr_lib.learning.certainty_equivalence import (compare_certainty_equivalence,  # noqa: E402
                                                       worst_case_runs)
@@ -95,7 +95,10 @@ def test_budgets_never_grow_and_do_shrink(loops, plant):
     assert median[-1, 3] < 0.8 * prior.eps_B_inf
     inside = np.array([h.summary().inside for h in hists])
     assert np.all(inside[:, 0])                                  # the prior holds by construction
-    assert inside.mean() >= 0.75                                 # bootstrap budgets: ~95 % each
+    # A sanity check, not a coverage test (the rows are dependent: a budget persists across
+    # designs); the coverage of the bounds is checked in test_bootstrap.py and
+    # test_schedule_bootstrap_covers.
+    assert inside.mean() >= 0.75
 
 
 @pytest.mark.parametrize("plant", ["di", "plant3"])
@@ -135,8 +138,34 @@ def test_history_interface(loops):
     x, u = h.data()
     np.testing.assert_allclose(schedule_excitation(x, u, segs),
                                np.vstack([e.excitation for e in h.episodes]), atol=1e-10)
-    assert h.joint_confidence == pytest.approx(1 - h.bootstraps_used * 0.05)
     assert "final" in h.table() and h.summary().budgets.shape == (5, 4)
+
+
+def test_safe_event_confidence_counts_every_bound_offered(loops):
+    """The union bound is over every bootstrap bound offered (one per episode, kept or not),
+    not only over those used: which one is used depends on the data. Some loop here kept the
+    prior after a bootstrap (the first bounds, on 300 transitions, are larger than the prior),
+    so the former count of the bounds used gives a larger, invalid number there."""
+    hists = loops["di"][3] + loops["plant3"][3]
+    for h in hists:
+        E = len(h.episodes)
+        assert h.bootstraps_offered == E and h.settings["prior_confidence"] == 1.0
+        assert h.safe_event_confidence == pytest.approx(1 - E * 0.05)
+        assert h.joint_confidence == h.safe_event_confidence      # the former name still works
+    fewer = [h for h in hists if h.bootstraps_used < h.bootstraps_offered]
+    assert fewer
+    for h in fewer:                                               # the former definition fails
+        assert h.joint_confidence < 1 - h.bootstraps_used * 0.05 - 0.01
+
+
+def test_safe_event_confidence_counts_a_statistical_prior():
+    true, prob, prior = di_setting()
+    h = cl.safe_learning_loop(true, prob, prior, episodes=2, T=100, rng=0, evaluate=False,
+                              confidence=0.9, prior_confidence=0.99)
+    assert h.safe_event_confidence == pytest.approx(1 - 0.01 - 2 * 0.1)
+    h.settings["confidence"] = 0.5                # read from the bounds themselves, not settings
+    assert h.safe_event_confidence == pytest.approx(0.79)
+    assert h.episodes[0].bootstrap.confidence == 0.9
 
 
 def _segments(h):
@@ -220,6 +249,38 @@ def test_infeasible_redesign_keeps_the_running_controller(monkeypatch):
     assert max(ratios) <= 1 and xi.shape == (1, n_int)
 
 
+def test_optimal_cost_from_the_episode_start_for_a_kept_controller(monkeypatch):
+    """Suboptimality compares like with like: J* is computed from the state where each episode
+    (and the final stage) starts, also when the controller running was designed earlier and kept
+    (before, a kept controller carried the J* of its own design state). J* is replaced by a
+    function of the state, so every value says which state it was computed at."""
+    true, prob, prior = di_setting()
+    real, calls, asked = loop_module.synthesize, [], []
+
+    def first_only(p, L, **kw):
+        calls.append(1)
+        if len(calls) > 1:
+            raise cl.InfeasibleError("forced", family="state/input polytope G^tau")
+        return real(p, L, **kw)
+
+    def j_star(p, true_system, x0, L_star):
+        asked.append(np.array(x0))
+        return 1.0 + 10.0 * float(np.abs(x0).sum())
+    monkeypatch.setattr(loop_module, "synthesize", first_only)
+    monkeypatch.setattr(loop_module, "optimal_cost", j_star)
+    h = cl.safe_learning_loop(true, prob, prior, episodes=3, T=100, rng=1,
+                              redesign_unchanged=True)
+    assert [e.controller_episode for e in h.episodes] == [0, 0, 0]
+    assert h.final_stage.action.startswith(KEPT)
+    stages = list(h.episodes) + [h.final_stage]
+    starts = [s.start for s in stages]
+    assert len({tuple(x) for x in starts}) == 4                    # four different states
+    for s in stages:
+        assert s.evaluation.optimal_cost == pytest.approx(j_star(prob, true, s.start, 0))
+    np.testing.assert_allclose(h.optimal_costs(), [1 + 10 * np.abs(x).sum() for x in starts])
+    np.testing.assert_allclose(h.suboptimality(), h.running_costs() / h.optimal_costs() - 1)
+
+
 def test_first_design_infeasible_raises_before_anything_runs(monkeypatch):
     true, prob, _ = di_setting()
     ran = []
@@ -271,6 +332,9 @@ def test_bad_data_mid_run_stops_before_a_design(monkeypatch):
     (dict(backoff=(1.0, 2.0)), ValueError, "backoff"),
     (dict(episodes=0), ValueError, "episodes"),
     (dict(final_T=2.5), ValueError, "final_T must be an int"),
+    (dict(prior_confidence=0.0), ValueError, "prior_confidence must lie in \\(0, 1\\]"),
+    (dict(prior_confidence=1.5), ValueError, "prior_confidence must lie in"),
+    (dict(prior_confidence="high"), TypeError, "prior_confidence"),
 ])
 def test_bad_arguments(kwargs, error, match):
     true, prob, prior = di_setting()
@@ -302,23 +366,34 @@ def test_schedule_of_one_equals_the_closed_loop_bootstrap(two_controllers):
 
 
 def test_schedule_bootstrap_covers(two_controllers):
-    """Two controllers, the second started at rest mid-trajectory with its own excitation:
-    the joint coverage of the 0.9 bound over 120 trials is not significantly below 0.9."""
+    """Two controllers, the second started at rest mid-trajectory with its own excitation: the
+    joint coverage of the 0.9 bound is not more than 0.05 below 0.9. The check
+    (cslqr_lib.learning.coverage_check) passes only when an exact one-sided binomial test
+    rejects "coverage <= 0.85" at alpha = 1e-3, so a bound covering 0.85 or less fails with
+    probability >= 0.999; 1287 independent trials (coverage_check.trials_needed) make a bound
+    at its stated 0.9 pass with probability >= 0.99 (it needs >= 1133 covered). The former 120
+    trials, failing only when a binomial test put the coverage below 0.9 at 1e-3, passed an
+    observed 0.81."""
     true, K1, K2 = two_controllers
     rng = np.random.default_rng(11)
-    trials, covered = 120, 0
+    trials = coverage_check.trials_needed(0.9, 0.05, 1e-3, 0.99)
+    assert trials == 1287
     segs = [Segment(K1, 40), Segment(K2, 40)]
     w = uniform_noise(rng, (trials, 80, 2), 0.1)
     eta = np.concatenate([uniform_noise(rng, (trials, 40, 1), 0.2),
                           uniform_noise(rng, (trials, 40, 1), 0.1)], axis=1)
     x, u, _ = simulate_schedule(true, segs, np.zeros(2), w, eta)
+    covered = np.empty(trials, dtype=bool)
     for i in range(trials):
         r = bootstrap_schedule(x[i], u[i], segs, 0.9, 200, rng)
-        np.testing.assert_allclose(r.eta, eta[i], atol=1e-10)
+        if i < 20:
+            np.testing.assert_allclose(r.eta, eta[i], atol=1e-10)
         err = bs.error_norms(r.A_hat - true.A, r.B_hat - true.B)
-        covered += bool(np.all(err <= np.array([getattr(r.uncertainty, f) for f in bs.FIELDS])))
-    assert stats.binomtest(covered, trials, 0.9, alternative="less").pvalue > 1e-3, covered
-    assert covered < trials                                         # not vacuous either
+        covered[i] = np.all(err <= np.array([getattr(r.uncertainty, f) for f in bs.FIELDS]))
+    check = coverage_check.coverage_check(covered, None, 0.9, 0.05, 1e-3)
+    print(check.summary())
+    assert check.passed, check.summary()
+    assert check.coverage < 1                                       # not vacuous either
 
 
 def test_schedule_bad_data(two_controllers):

@@ -1,9 +1,15 @@
 """Learning from data (Section 5): least squares (5.2) and the checks of the data
-(:mod:`.least_squares`), data-driven error bounds by the bootstrap (:mod:`.bootstrap`, and on a
-schedule of controllers :mod:`.schedule`), and the safe learning loop built on them
+(:mod:`.least_squares`), data-driven error bounds by the bootstrap (:mod:`.bootstrap`, on a
+schedule of controllers :mod:`.schedule`, and the statistical check of their coverage
+:mod:`.coverage_check`), and the safe learning loop built on them
 (:mod:`cslqr_lib.learning.loop`: the budget update :mod:`.update`, the evaluation on the true system
 :mod:`.evaluation`, the record :mod:`.history`, repeated trials :mod:`.trials`, and the
 certainty-equivalence comparison :mod:`.certainty_equivalence`).
+
+The bootstrap is a residual bootstrap (the fit's residuals resampled on the fitted model), and
+its bounds hold approximately, at their stated confidence. "Safe" learning therefore means safe
+on the event that the prior and every bootstrap bound offered hold; the history states the
+union bound on that event (:attr:`.history.LearningHistory.safe_event_confidence`).
 
 The package exports the functions; ``cslqr_lib.learning.least_squares`` is therefore the
 *function* of (5.2). Import the module's other names with

@@ -193,9 +193,11 @@ class Evaluation:
         The cost actually paid with the excitation it ran with (:func:`running_cost`); equal to
         ``true_cost`` for an unexcited controller.
     optimal_cost : float or None
-        ``J*``: the optimal constrained cost on the true system from the state where the
-        controller was designed (Proposition 2.1 as an exact FIR problem of length ``L_star``,
-        without excitation); None when that problem is infeasible.
+        ``J*``: the optimal constrained cost on the true system from the plant state where the
+        run started (Proposition 2.1 as an exact FIR problem of length ``L_star``, without
+        excitation), the same state as the worst case, so that the suboptimality compares like
+        with like also for a controller kept running from an earlier design; None when that
+        problem is infeasible.
     lqr_cost : float
         The unconstrained LQR cost on the true system (a lower bound on ``J*``).
     state_ratio : float
@@ -259,7 +261,7 @@ def optimal_cost(prob, true_system, x0, L_star):
     true_system : LinearSystem
         The true system.
     x0 : ndarray, shape (n,)
-        The state designed at.
+        The plant state where the run starts.
     L_star : int
         FIR length.
 
@@ -294,7 +296,8 @@ def evaluate(result, true_system, prob, s0, sigma_eta, trajectory, estimate, j_s
     estimate : LinearSystem
         The estimate the controller was designed on.
     j_star : float or None
-        ``J*`` for the controller's design state (:func:`optimal_cost`).
+        ``J*`` from the plant state where the run starts (:func:`optimal_cost`), not from the
+        controller's design state, which differs for a controller kept running.
 
     Returns
     -------

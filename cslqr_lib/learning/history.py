@@ -154,7 +154,8 @@ class LoopSummary:
     running_costs : ndarray, shape (E+1,)
         The cost actually paid, excitation included.
     optimal_costs : ndarray, shape (E+1,)
-        ``J*`` on the true system from each design state (NaN where infeasible, stated).
+        ``J*`` on the true system from the plant state where each episode (or the final
+        stage) started, also for a kept controller (NaN where infeasible, stated).
     margins : ndarray, shape (E+1,)
         Exact worst-case margins ``1 - max ratio`` on the true system.
     observed_margins : ndarray, shape (E+1,)
@@ -202,7 +203,8 @@ class LearningHistory:
     final_stage : FinalStage
         The unexcited robust controller and what it did.
     settings : dict
-        The loop's arguments (``L``, ``sigma_eta``, ``T``, ``confidence``, ``n_boot``, ...).
+        The loop's arguments (``L``, ``sigma_eta``, ``T``, ``confidence``, ``n_boot``,
+        ``prior_confidence``, ...).
     """
 
     episodes: list
@@ -248,7 +250,8 @@ class LearningHistory:
         return self._evaluated("running_cost")
 
     def optimal_costs(self):
-        """``J*`` on the true system from each design state, (E+1,); NaN where infeasible."""
+        """``J*`` on the true system from the state where each episode (or the final stage)
+        started, (E+1,); NaN where infeasible."""
         return self._evaluated("optimal_cost")
 
     def suboptimality(self):
@@ -262,14 +265,43 @@ class LearningHistory:
 
     @property
     def bootstraps_used(self):
-        """How many bootstrap bounds the budgets in force at the final stage rely on."""
+        """How many bootstrap bounds some budget in force relied on (data-dependent: a bound is
+        used when it is small; :attr:`safe_event_confidence` therefore counts every bound
+        offered, :attr:`bootstraps_offered`)."""
         return sum(e.update.used_bootstrap for e in self.episodes)
 
     @property
+    def bootstraps_offered(self):
+        """How many bootstrap bounds were computed and offered to the update, kept or not: one
+        per episode (the last one is offered to the final stage)."""
+        return len(self.episodes)
+
+    @property
+    def safe_event_confidence(self):
+        """Approximate lower bound on the probability of the event on which the loop is safe:
+        that the prior and every bootstrap bound offered hold together
+        (:mod:`cslqr_lib.learning.loop`, "What is guaranteed").
+
+        By the union bound, ``max(0, 1 - (1 - prior_confidence) - sum_i (1 - confidence_i))``
+        over the :attr:`bootstraps_offered` bounds, each at its ``confidence_i`` (the loop's
+        ``confidence``). Every bound offered is counted, not only those used: which bound is
+        used depends on the data (it is taken when it is small, when it is most likely to
+        miss), so a count of the bounds used is not a valid bound. *Approximate*, because each
+        bootstrap level is itself approximate
+        (:func:`~cslqr_lib.learning.bootstrap.bootstrap_estimate`). The prior counts with
+        ``settings["prior_confidence"]``: 1 (an assumption, as in the paper) unless the loop was
+        given a smaller one.
+        """
+        prior = self.settings.get("prior_confidence", 1.0)
+        misses = (1.0 - prior) + sum(1.0 - e.bootstrap.confidence for e in self.episodes)
+        return max(0.0, 1.0 - misses)
+
+    @property
     def joint_confidence(self):
-        """Union bound on the probability that the prior and every bootstrap bound used hold
-        together: ``max(0, 1 - m (1 - confidence))`` (:mod:`cslqr_lib.learning.update`)."""
-        return max(0.0, 1.0 - self.bootstraps_used * (1.0 - self.settings["confidence"]))
+        """The former name of :attr:`safe_event_confidence`, kept working: the union bound over
+        the prior and every bootstrap bound *offered* (it used to count only those used, which
+        is not a valid bound), approximate since each bootstrap level is."""
+        return self.safe_event_confidence
 
     def data(self):
         """All data: ``x`` (T+1, n) and ``u`` (T, d) over the episodes (the final stage is not

@@ -26,7 +26,8 @@ estimate and budget, designed at the state the last episode ended in.
   ``||x||_inf``), the previous controller keeps running, its internal state *not* reset and its
   excitation unchanged: its closed loop is the one certified from its own design state, so
   Theorem 3.1 (with the Section 5 substitution) keeps covering every later time, for every
-  admissible disturbance and excitation. A first design that fails even at ``sigma_eta = 0``
+  admissible disturbance and excitation, on the event below. A first design that fails even at
+  ``sigma_eta = 0``
   raises :class:`~cslqr_lib.InfeasibleError` before anything runs. The final stage likewise keeps
   the last controller, then with ``eta = 0`` (an admissible excitation). Every case is recorded
   (``action``, ``attempts``).
@@ -42,8 +43,25 @@ estimate and budget, designed at the state the last episode ended in.
   with the history so far attached as ``error.history``. No controller is ever designed on data
   that failed a check.
 
+**What is guaranteed, and when.** Every controller is certified (Theorem 3.1 with the Section 5
+substitution: no constraint is violated at any time, for every admissible disturbance and
+excitation) *for the true system inside the set it was designed against*. That holds on the
+event that the prior and every bootstrap bound the budgets were built from hold
+(:mod:`cslqr_lib.learning.update`). Which bootstrap bounds are used depends on the data, so
+the valid statement is over all bounds offered (one per episode, kept or not): by the union
+bound the loop is safe with probability at least about ``1 - (1 - prior_confidence) - E (1 -
+confidence)`` (:attr:`~cslqr_lib.learning.history.LearningHistory.safe_event_confidence`);
+"about", because each bootstrap level is itself approximate
+(:func:`~cslqr_lib.learning.bootstrap.bootstrap_estimate`). The prior is an assumption of the
+problem (Section 1: prior knowledge of the dynamics), so ``prior_confidence = 1`` by default;
+give a smaller one if the prior is itself a statistical bound. Off that event a controller can
+be unsafe.
+
 The true system is used only to simulate and, with ``evaluate=True``, to record what the running
-controllers do on it (:mod:`cslqr_lib.learning.evaluation`); the designs never see it.
+controllers do on it (:mod:`cslqr_lib.learning.evaluation`); the designs never see it. ``J*``,
+against which the evaluation measures suboptimality, is computed on the true system from the
+plant state where each episode (and the final stage) starts, also for a controller kept running
+from an earlier design.
 """
 import numbers
 import warnings
@@ -56,7 +74,8 @@ from ..model.problem import ConstrainedLQR
 from ..model.systems import LinearSystem, Uncertainty
 from ..sls.synthesis import synthesize
 from ..theory.estimation import uniform_noise
-from ..validation import as_nonneg, as_positive_int
+from ..validation import (MAX_EPISODES, MAX_FIR_LENGTH, MAX_STEPS, as_bool, as_nonneg,
+                          as_positive_int, as_rng, check_type)
 from .bootstrap import min_transitions
 from .checks import check_bootstrap_args
 from .evaluation import evaluate, optimal_cost
@@ -115,10 +134,10 @@ def design_at(prob, estimate, uncertainty, state, L, levels):
 
 def _lengths(T, episodes):
     if isinstance(T, numbers.Integral) and not isinstance(T, bool):
-        return [as_positive_int(T, "T")] * episodes
+        return [as_positive_int(T, "T", MAX_STEPS)] * episodes
     if isinstance(T, (str, bytes)) or not hasattr(T, "__len__"):
         raise TypeError(f"T must be a positive int or a sequence of {episodes} of them, got {T!r}")
-    Ts = [as_positive_int(t, f"T[{i}]") for i, t in enumerate(T)]
+    Ts = [as_positive_int(t, f"T[{i}]", MAX_STEPS) for i, t in enumerate(T)]
     if len(Ts) != episodes:
         raise ValueError(f"T has {len(Ts)} entries but episodes = {episodes}; give one length "
                          "per episode, or one int for all")
@@ -127,14 +146,9 @@ def _lengths(T, episodes):
 
 def _check(true_system, prob, prior, L, sigma_eta, episodes, T, confidence, n_boot, backoff,
            final_T):
-    if not isinstance(true_system, LinearSystem):
-        raise TypeError(f"true_system must be a LinearSystem, got {type(true_system).__name__}")
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR (its system the initial estimate), got "
-                        f"{type(prob).__name__}")
-    if not isinstance(prior, Uncertainty):
-        raise TypeError(f"prior must be an Uncertainty (assumed valid for prob.system), got "
-                        f"{type(prior).__name__}")
+    check_type(true_system, "true_system", LinearSystem)
+    check_type(prob, "prob", ConstrainedLQR, hint=" (its system the initial estimate)")
+    check_type(prior, "prior", Uncertainty, hint=" (assumed valid for prob.system)")
     if (true_system.n, true_system.d) != (prob.n, prob.d):
         raise ValueError(f"true_system has n = {true_system.n}, d = {true_system.d} but prob has "
                          f"n = {prob.n}, d = {prob.d}")
@@ -142,11 +156,14 @@ def _check(true_system, prob, prior, L, sigma_eta, episodes, T, confidence, n_bo
         if np.any(P.b <= 0):
             raise ValueError(f"{name} must contain the origin in its interior (b > 0): the loop "
                              "regulates to the origin and reports constraint shares F v / b")
-    L = as_positive_int(L, "L")
+    L = as_positive_int(L, "L", MAX_FIR_LENGTH)
     sigma_eta = as_nonneg(sigma_eta, "sigma_eta")
-    episodes = as_positive_int(episodes, "episodes")
+    episodes = as_positive_int(episodes, "episodes", MAX_EPISODES)
     Ts = _lengths(T, episodes)
     check_bootstrap_args(confidence, n_boot, 0.0)
+    if isinstance(backoff, (str, bytes)) or not hasattr(backoff, "__iter__"):
+        raise TypeError(f"backoff must be a non-empty sequence of fractions in [0, 1], got "
+                        f"{backoff!r}")
     backoff = tuple(as_nonneg(f, "backoff entries") for f in backoff)
     if not backoff or any(f > 1 for f in backoff):
         raise ValueError(f"backoff must be a non-empty sequence of fractions in [0, 1], got "
@@ -167,20 +184,22 @@ def _check(true_system, prob, prior, L, sigma_eta, episodes, T, confidence, n_bo
 class _Running:
     """The controller in the loop: its design and the object whose internal state runs."""
 
-    def __init__(self, result, sigma_eta, episode, estimate, uncertainty, j_star):
+    def __init__(self, result, sigma_eta, episode, estimate, uncertainty):
         self.result, self.sigma_eta, self.episode = result, sigma_eta, episode
-        self.estimate, self.uncertainty, self.j_star = estimate, uncertainty, j_star
+        self.estimate, self.uncertainty = estimate, uncertainty
         self.controller = result.controller()
 
 
 def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4, T=200,
                        confidence=0.95, rng=None, n_boot=200, backoff=BACKOFF, final_T=None,
-                       evaluate=True, L_star=None, redesign_unchanged=False):
+                       evaluate=True, L_star=None, redesign_unchanged=False,
+                       prior_confidence=1.0):
     """Safe learning of the constrained LQR (Section 5, Figure 1) from an initial estimate and a
     prior error budget: episodes of the learning controller (5.1) on the true system, least
     squares (5.2) and a bootstrap bound after each, re-synthesis of (3.6) at the current state,
-    then the unexcited robust controller (module docstring: the steps and what happens when a
-    design is infeasible, the state leaves ``X`` or the data are bad).
+    then the unexcited robust controller (module docstring: the steps, what happens when a
+    design is infeasible, the state leaves ``X`` or the data are bad, and the event on which
+    the loop is safe).
 
     Parameters
     ----------
@@ -200,8 +219,9 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
         Steps per episode (one for all, or one per episode); the first at least
         :func:`~cslqr_lib.learning.bootstrap.min_transitions`.
     confidence : float
-        Joint confidence of each bootstrap bound (four budgets at once); the history's
-        ``joint_confidence`` is the union bound over all bounds used.
+        Joint confidence of each bootstrap bound (four budgets at once, approximate); the
+        history's ``safe_event_confidence`` is the union bound over the prior and every bound
+        offered, ``1 - (1 - prior_confidence) - E (1 - confidence)``.
     rng : numpy Generator, seed or None
         Randomness of ``w``, ``eta`` and the bootstrap.
     n_boot : int
@@ -221,6 +241,10 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
         Re-synthesise at the current state even when the estimate and the budget did not change
         (False: the running controller, designed with the full ``sigma_eta`` on the same model,
         keeps running, internal state carried on; this saves a synthesis and is recorded).
+    prior_confidence : float
+        The probability that ``prior`` holds, in (0, 1]: 1 (the default) for a prior that is
+        an assumption, as in the paper; smaller for a statistical prior. Only recorded, for
+        ``safe_event_confidence``; the designs do not use it.
 
     Returns
     -------
@@ -239,13 +263,20 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
     """
     L, sigma_eta, Ts, confidence, n_boot, backoff, final_T = _check(
         true_system, prob, prior, L, sigma_eta, episodes, T, confidence, n_boot, backoff, final_T)
-    L_star = max(4 * L, 60) if L_star is None else as_positive_int(L_star, "L_star")
-    rng = np.random.default_rng(rng)
+    prior_confidence = as_nonneg(prior_confidence, "prior_confidence")
+    if not 0 < prior_confidence <= 1:
+        raise ValueError(f"prior_confidence must lie in (0, 1] (1: the prior is assumed), got "
+                         f"{prior_confidence!r}")
+    L_star = max(4 * L, 60) if L_star is None else as_positive_int(L_star, "L_star",
+                                                                   MAX_FIR_LENGTH)
+    rng = as_rng(rng)
+    evaluate = as_bool(evaluate, "evaluate")
+    redesign_unchanged = as_bool(redesign_unchanged, "redesign_unchanged")
     levels = sorted({sigma_eta * f for f in backoff}, reverse=True)
     n, d = prob.n, prob.d
     settings = dict(L=L, sigma_eta=sigma_eta, episodes=len(Ts), T=list(Ts), confidence=confidence,
                     n_boot=n_boot, backoff=backoff, final_T=final_T, sigma_w=prob.sigma_w,
-                    x0=prob.x0.copy(), L_star=L_star)
+                    x0=prob.x0.copy(), L_star=L_star, prior_confidence=prior_confidence)
     history = LearningHistory([], None, settings)
     state, xi = prob.x0.copy(), None
     est, unc = prob.system, prior
@@ -258,8 +289,7 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
         else:
             res, level, attempts = design_at(prob, est, unc, state, L, levels)
         if res is not None:
-            j_star = optimal_cost(prob, true_system, state, L_star) if evaluate else None
-            running = _Running(res, level, i, est, unc, j_star)
+            running = _Running(res, level, i, est, unc)
             action, reset = (DESIGNED if level == sigma_eta else LOWERED), True
             current = level == sigma_eta
         elif running is None:
@@ -286,7 +316,9 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
         segments.append(seg)
         xs_all.append(x[0, 1:])
         us_all.append(u[0])
-        ev = (evaluate_run(r, true_system, prob, s0, r.sigma_eta, traj) if evaluate else None)
+        # J* from this episode's start, also for a controller kept from an earlier design
+        ev = (evaluate_run(r, true_system, prob, s0, r.sigma_eta, traj,
+                           optimal_cost(prob, true_system, state, L_star)) if evaluate else None)
         start, state, xi = state, x[0, -1].copy(), xi_end[0]
         try:
             boot = bootstrap_schedule(np.vstack(xs_all), np.vstack(us_all), segments, confidence,
@@ -307,13 +339,13 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
     return history
 
 
-def evaluate_run(running, true_system, prob, s0, sigma_eta, trajectory):
+def evaluate_run(running, true_system, prob, s0, sigma_eta, trajectory, j_star):
     """:func:`cslqr_lib.learning.evaluation.evaluate` for the running controller.
 
     Parameters
     ----------
     running : object
-        The loop's running controller (its ``result``, ``estimate`` and cached ``j_star``).
+        The loop's running controller (its ``result`` and ``estimate``).
     true_system : LinearSystem
         The true system.
     prob : ConstrainedLQR
@@ -324,13 +356,15 @@ def evaluate_run(running, true_system, prob, s0, sigma_eta, trajectory):
         Excitation bound applied.
     trajectory : Trajectory or None
         What the true system did.
+    j_star : float or None
+        ``J*`` from the plant state where this run starts (the first ``n`` entries of ``s0``).
 
     Returns
     -------
     Evaluation
     """
     return evaluate(running.result, true_system, prob, s0, sigma_eta, trajectory,
-                    running.estimate, running.j_star)
+                    running.estimate, j_star)
 
 
 def _final_stage(true_system, prob, L, L_star, est, unc, state, xi, running, final_T, rng,
@@ -338,8 +372,7 @@ def _final_stage(true_system, prob, L, L_star, est, unc, state, xi, running, fin
     """The unexcited robust controller at the final state (or the last one, kept, with eta = 0)."""
     res, _, attempts = design_at(prob, est, unc, state, L, (0.0,))
     if res is not None:
-        j_star = optimal_cost(prob, true_system, state, L_star) if evaluate else None
-        final = _Running(res, 0.0, None, est, unc, j_star)
+        final = _Running(res, 0.0, None, est, unc)
         action, reset = DESIGNED, True
     else:
         final, action, reset = running, f"{KEPT}: {attempts[-1][1]}; it runs with eta = 0", False
@@ -352,7 +385,8 @@ def _final_stage(true_system, prob, L, L_star, est, unc, state, xi, running, fin
                                     state, w, np.zeros((1, final_T, prob.d)),
                                     xi0=None if reset else xi)
         traj = Trajectory(x[0], u[0])
-    ev = evaluate_run(final, true_system, prob, s0, 0.0, traj) if evaluate else None
+    ev = (evaluate_run(final, true_system, prob, s0, 0.0, traj,
+                       optimal_cost(prob, true_system, state, L_star)) if evaluate else None)
     return FinalStage(start=state, estimate=final.estimate, uncertainty=final.uncertainty,
                       result=final.result, action=action,
                       controller_episode=None if reset else final.episode, attempts=attempts,

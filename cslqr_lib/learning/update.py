@@ -18,9 +18,14 @@ budget therefore is non-increasing from one episode to the next (the *smaller* o
 is kept, matrix by matrix), and :class:`UpdateDecision` says which source each factor came from.
 
 Soundness: the budgets in force hold on the event that the prior and every bootstrap bound used
-so far hold. The prior is assumed valid; each bootstrap bound holds with probability about its
-``confidence`` (:func:`~cslqr_lib.learning.bootstrap.bootstrap_estimate`), so after ``m`` bounds
-were used a union bound gives at least ``1 - m (1 - confidence)`` for all of them at once.
+so far hold (each update is sound when both of its inputs are). Which bounds are used depends on
+the data (a bound is used when it is small, when it is most likely to miss), so a probability
+must be stated for the event that *every bound offered* holds, which contains it: the prior
+(assumed valid, or holding with a stated ``prior_confidence``) and, after ``m`` episodes, the
+``m`` bootstrap bounds, each holding with probability about its ``confidence``
+(:func:`~cslqr_lib.learning.bootstrap.bootstrap_estimate`: approximate). The union bound gives
+about ``1 - (1 - prior_confidence) - m (1 - confidence)`` for all of them at once
+(:attr:`cslqr_lib.learning.history.LearningHistory.safe_event_confidence`).
 """
 from dataclasses import dataclass
 
