@@ -16,6 +16,7 @@ b = hist.budgets()
 assert (b[1:] <= b[:-1]).all() and b[-1, 3] < b[0, 3]       # budgets never grow; B was learnt
 s = hist.suboptimality()
 assert s[-1] < s[0]
+assert abs(hist.safe_event_confidence - 0.85) < 1e-12      # the union bound the section quotes
 print("README CHECKS PASSED")
 """
 
