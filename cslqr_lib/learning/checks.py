@@ -4,7 +4,7 @@
 import math
 import numbers
 
-from ..validation import as_positive_int
+from ..validation import MAX_REPLICATES, as_positive_int
 
 
 def check_bootstrap_args(confidence, n_boot, min_excitation):
@@ -35,7 +35,7 @@ def check_bootstrap_args(confidence, n_boot, min_excitation):
     if not 0 < confidence < 1:
         raise ValueError(f"confidence must lie strictly between 0 and 1 (e.g. 0.95), got "
                          f"{confidence!r}")
-    n_boot = as_positive_int(n_boot, "n_boot")
+    n_boot = as_positive_int(n_boot, "n_boot", MAX_REPLICATES)
     need = max(20, math.ceil(2 / (1 - confidence) - 1e-9))
     if n_boot < need:
         raise ValueError(f"n_boot = {n_boot} replicates cannot resolve the {confidence:g} "

@@ -15,10 +15,11 @@ here.
 """
 from .arrays import as_matrix, as_real_array, as_taps, as_vector, check_finite
 from .objects import as_rng, as_solver, check_type
-from .scalars import (MAX_DIM, MAX_FIR_LENGTH, as_bool, as_choice, as_int, as_nonneg, as_positive,
-                      as_positive_int, as_real, as_unit_interval, describe)
+from .scalars import (MAX_DIM, MAX_EPISODES, MAX_FIR_LENGTH, MAX_REPLICATES, MAX_STEPS, as_bool,
+                      as_choice, as_int, as_nonneg, as_positive, as_positive_int, as_real,
+                      as_unit_interval, describe)
 
-__all__ = ["MAX_DIM", "MAX_FIR_LENGTH", "as_bool", "as_choice", "as_int", "as_matrix",
+__all__ = ["MAX_DIM", "MAX_EPISODES", "MAX_FIR_LENGTH", "MAX_REPLICATES", "MAX_STEPS", "as_bool", "as_choice", "as_int", "as_matrix",
            "as_nonneg", "as_positive", "as_positive_int", "as_real", "as_real_array", "as_rng",
            "as_solver", "as_taps", "as_unit_interval", "as_vector", "check_finite", "check_type",
            "describe"]

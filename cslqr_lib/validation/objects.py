@@ -7,8 +7,8 @@ import numpy as np
 from .scalars import describe
 
 
-def check_type(value, name, cls, allow_none=False, hint=""):
-    """Refuse a value that is not an instance of ``cls`` (``None`` too, unless allowed).
+def check_type(value, name, kind, allow_none=False, hint=""):
+    """Refuse a value that is not an instance of ``kind`` (``None`` too, unless allowed).
 
     Parameters
     ----------
@@ -16,7 +16,7 @@ def check_type(value, name, cls, allow_none=False, hint=""):
         The argument.
     name : str
         The argument's name, used in error messages.
-    cls : type
+    kind : type
         The class required.
     allow_none : bool, optional
         Whether ``None`` is accepted.
@@ -31,12 +31,12 @@ def check_type(value, name, cls, allow_none=False, hint=""):
     Raises
     ------
     TypeError
-        ``"<name> must be a <cls>[ or None]<hint>, got <type>"``.
+        ``"<name> must be a <kind>[ or None]<hint>, got <type>"``.
     """
-    if isinstance(value, cls) or (allow_none and value is None):
+    if isinstance(value, kind) or (allow_none and value is None):
         return value
-    article = "an" if cls.__name__[0] in "AEIOU" else "a"
-    raise TypeError(f"{name} must be {article} {cls.__name__}{' or None' if allow_none else ''}"
+    article = "an" if kind.__name__[0] in "AEIOU" else "a"
+    raise TypeError(f"{name} must be {article} {kind.__name__}{' or None' if allow_none else ''}"
                     f"{hint}, got {type(value).__name__}")
 
 

@@ -4,10 +4,17 @@ import numbers
 
 import numpy as np
 
+# Size bounds, checked before any work (beyond them memory or time runs out first).
 #: Largest FIR length any synthesis accepts (the program grows linearly in ``L``).
 MAX_FIR_LENGTH = 2000
 #: Largest dimension of a generated set (e.g. :meth:`cslqr_lib.Polytope.box`).
 MAX_DIM = 1000
+#: Most steps of one simulated episode that the library generates itself.
+MAX_STEPS = 10 ** 6
+#: Most learning episodes of one run.
+MAX_EPISODES = 1000
+#: Most bootstrap replicates.
+MAX_REPLICATES = 10 ** 5
 
 
 def describe(value):
@@ -130,7 +137,7 @@ def as_unit_interval(value, name):
                    hint="; the small-gain argument needs it below 1")
 
 
-def as_int(value, name, low=None, high=None):
+def as_int(value, name, low=None, high=None, hint=""):
     """A Python or numpy integer in ``[low, high]`` (sizes, lengths, counts).
 
     Parameters
@@ -141,6 +148,8 @@ def as_int(value, name, low=None, high=None):
         The argument's name, used in error messages.
     low, high : int or None, optional
         Bounds (``None``: unbounded on that side).
+    hint : str, optional
+        Appended to the range message (e.g. why the bound is there).
 
     Returns
     -------
@@ -154,16 +163,17 @@ def as_int(value, name, low=None, high=None):
     ValueError
         If it lies outside the bounds (the message states them).
     """
-    if low == 1 and high is None:
-        what = "a positive integer"
-    elif high is None:
-        what = "an integer" + ("" if low is None else f" >= {low}")
+    if low == 1:
+        what = "a positive integer" + ("" if high is None else f" <= {high}")
+    elif high is None or low is None:
+        what = "an integer" + ("" if low is None else f" >= {low}") + \
+            ("" if high is None else f" <= {high}")
     else:
         what = f"an integer in [{low}, {high}]"
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name} must be {what}, got {describe(value)}")
     if (low is not None and value < low) or (high is not None and value > high):
-        raise ValueError(f"{name} must be {what}, got {value!r}")
+        raise ValueError(f"{name} must be {what}, got {value!r}{hint}")
     return int(value)
 
 
