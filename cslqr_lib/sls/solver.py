@@ -12,7 +12,7 @@ import warnings
 
 import cvxpy as cp
 
-from ..errors import SolverFailedError
+from ..errors import InfeasibleError, SolverFailedError
 
 SOLVER_CHAIN = (
     # QDLDL's factorisation is 2-4x faster than Clarabel's default (faer) on these programs,
@@ -24,12 +24,24 @@ SOLVER_CHAIN = (
 )
 
 
-class ProvenInfeasible(Exception):
+class ProvenInfeasible(InfeasibleError):
     """A solver proved the program infeasible at the loaded numbers (status ``infeasible``).
 
     For a cutting-plane relaxation this proves the full problem infeasible too: the relaxation
-    is larger.
+    is larger. The public functions translate it into an :class:`cslqr_lib.InfeasibleError` that
+    names the constraint family; it is a subclass, so that one that is not translated is still
+    caught by ``except cslqr_lib.InfeasibleError`` (family ``"proven infeasible (solver)"``).
+
+    Parameters
+    ----------
+    message : str
+        The solver and its status.
+    family : str, optional
+        The family, when the caller knows it.
     """
+
+    def __init__(self, message, family="proven infeasible (solver)"):
+        super().__init__(message, family)
 
 
 def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=None):
