@@ -3,7 +3,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_matrix, as_nonneg, as_vector
+from ..validation import (MAX_DIM, as_matrix, as_nonneg, as_positive, as_positive_int,
+                          as_real_array, as_vector)
 
 
 @dataclass(frozen=True)
@@ -38,7 +39,7 @@ class Polytope:
         Parameters
         ----------
         dim : int
-            Dimension.
+            Dimension, in ``[1, MAX_DIM]`` (:data:`cslqr_lib.validation.MAX_DIM`).
         radius : float
             Radius, ``> 0``.
 
@@ -47,11 +48,8 @@ class Polytope:
         Polytope
             With ``F = [I; -I]`` and ``b = radius``.
         """
-        if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 1:
-            raise ValueError(f"dim must be a positive integer, got {dim!r}")
-        radius = as_nonneg(radius, "radius")
-        if radius == 0:
-            raise ValueError("radius must be > 0; a box of radius 0 is a single point")
+        dim = as_positive_int(dim, "dim", MAX_DIM)
+        radius = as_positive(radius, "radius")
         F = np.vstack([np.eye(dim), -np.eye(dim)])
         return cls(F, np.full(2 * dim, radius))
 
@@ -71,15 +69,27 @@ class Polytope:
         Parameters
         ----------
         x : array_like, shape (dim,) or (T, dim)
-            One point, or ``T`` points (all must be inside).
+            One point, or ``T`` points (all must be inside); a NaN or infinite point is in no
+            polytope.
         tol : float, optional
-            Slack on every row.
+            Slack on every row, ``>= 0``.
 
         Returns
         -------
         bool
+
+        Raises
+        ------
+        TypeError, ValueError
+            For a complex or non-numeric ``x``, one of another dimension, or a bad ``tol``.
         """
-        x = np.asarray(x, dtype=float)
+        x = as_real_array(x, "x", f"a point in R^{self.dim}")
+        if x.ndim not in (1, 2) or x.shape[-1] != self.dim:
+            raise ValueError(f"x must have shape ({self.dim},) or (T, {self.dim}) (points of "
+                             f"R^{self.dim}), got {x.shape}")
+        tol = as_nonneg(tol, "tol")
+        if not np.all(np.isfinite(x)):
+            return False
         return bool(np.all(x @ self.F.T <= self.b + tol))
 
     def linf_radius(self):

@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_matrix, as_nonneg, as_vector
+from ..validation import as_matrix, as_nonneg, as_vector, check_type
 from .polytope import Polytope
 from .systems import LinearSystem
 
@@ -58,8 +58,7 @@ class ConstrainedLQR:
     sigma_w: float
 
     def __post_init__(self):
-        if not isinstance(self.system, LinearSystem):
-            raise TypeError(f"system must be a LinearSystem, got {type(self.system).__name__}")
+        check_type(self.system, "system", LinearSystem)
         n, d = self.system.n, self.system.d
         Q = as_matrix(self.Q, "Q", (n, n))
         R = as_matrix(self.R, "R", (d, d))
@@ -72,8 +71,7 @@ class ConstrainedLQR:
             if not strict and lam < -1e-10:
                 raise ValueError(f"Q must be positive semidefinite, its smallest eigenvalue is {lam:.3g}")
         for name, P, dim in (("X", self.X, n), ("U", self.U, d)):
-            if not isinstance(P, Polytope):
-                raise TypeError(f"{name} must be a Polytope, got {type(P).__name__}")
+            check_type(P, name, Polytope)
             if P.dim != dim:
                 raise ValueError(f"{name} lives in R^{P.dim} but the system needs R^{dim}")
         x0 = as_vector(self.x0, "x0", n)
@@ -110,8 +108,17 @@ class ConstrainedLQR:
         -------
         ConstrainedLQR
             The copy, checked again.
+
+        Raises
+        ------
+        TypeError
+            For a name that is not a field.
         """
         fields = dict(system=self.system, Q=self.Q, R=self.R, X=self.X, U=self.U,
                       x0=self.x0, sigma_w=self.sigma_w)
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise TypeError(f"replace: {', '.join(unknown)} is not a field of ConstrainedLQR; "
+                            f"the fields are {', '.join(fields)}")
         fields.update(changes)
         return ConstrainedLQR(**fields)

@@ -10,6 +10,7 @@ boundary of the error budget (:func:`cslqr_lib.perturb`).
 """
 import numpy as np
 
+from ..validation import as_positive
 from .polytope import Polytope
 from .problem import ConstrainedLQR
 from .systems import LinearSystem, Uncertainty, perturb
@@ -28,12 +29,13 @@ def double_integrator(dt=0.1):
     Parameters
     ----------
     dt : float
-        Sampling time (0.1 in the paper).
+        Sampling time, finite and ``> 0`` (0.1 in the paper).
 
     Returns
     -------
     LinearSystem
     """
+    dt = as_positive(dt, "dt")
     return LinearSystem(np.array([[1.0, dt], [0.0, 1.0]]), np.array([[0.0], [1.0]]))
 
 

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_matrix, as_nonneg
+from ..validation import as_matrix, as_nonneg, as_real, as_rng, check_type
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,10 @@ class LinearSystem:
         A = as_matrix(self.A, "A")
         if A.shape[0] != A.shape[1]:
             raise ValueError(f"A must be square, got shape {A.shape}")
-        B = as_matrix(self.B, "B", (A.shape[0], None))
+        B = as_matrix(self.B, "B")
+        if B.shape[0] != A.shape[0]:
+            raise ValueError(f"B must have {A.shape[0]} rows, one per state of A (shape "
+                             f"{A.shape}), got shape {B.shape}")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
 
@@ -47,13 +50,14 @@ class LinearSystem:
         Parameters
         ----------
         tol : float, optional
-            Eigenvalues with ``|lambda| >= 1 - tol`` are tested.
+            Eigenvalues with ``|lambda| >= 1 - tol`` are tested; in ``[0, 1)``.
 
         Returns
         -------
         bool
             Whether ``(A, B)`` is stabilizable.
         """
+        tol = as_real(tol, "tol", 0.0, 1.0, high_open=True)
         for lam in np.linalg.eigvals(self.A):
             if abs(lam) >= 1 - tol:
                 M = np.hstack([self.A - lam * np.eye(self.n), self.B])
@@ -129,7 +133,7 @@ def perturb(system, uncertainty, rng=None):
     uncertainty : Uncertainty
         The error budget.
     rng : numpy.random.Generator, int or None
-        Randomness (a seed is accepted).
+        Randomness (a seed ``>= 0`` is accepted).
 
     Returns
     -------
@@ -150,7 +154,7 @@ def sample_in_uncertainty(system, uncertainty, rng=None):
     uncertainty : Uncertainty
         The error budget.
     rng : numpy.random.Generator, int or None
-        Randomness (a seed is accepted).
+        Randomness (a seed ``>= 0`` is accepted).
 
     Returns
     -------
@@ -161,11 +165,9 @@ def sample_in_uncertainty(system, uncertainty, rng=None):
 
 
 def _shift(system, uncertainty, rng, sign):
-    if not isinstance(system, LinearSystem):
-        raise TypeError(f"system must be a LinearSystem, got {type(system).__name__}")
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
-    rng = np.random.default_rng(rng)
+    check_type(system, "system", LinearSystem)
+    check_type(uncertainty, "uncertainty", Uncertainty)
+    rng = as_rng(rng)
     dA = _scaled_error(system.A.shape, uncertainty.eps_A_2, uncertainty.eps_A_inf, rng)
     dB = _scaled_error(system.B.shape, uncertainty.eps_B_2, uncertainty.eps_B_inf, rng)
     return LinearSystem(system.A + sign * dA, system.B + sign * dB)
