@@ -1,10 +1,11 @@
 """Closed-loop simulation (eq. 1.1 with u = K x + eta, eq. 5.1). The least-squares
 estimator (5.2) is in :mod:`cslqr_lib.learning.least_squares`."""
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_matrix, as_vector
+from ..validation import as_matrix, as_vector, check_type, describe
 from ..model.systems import LinearSystem
 
 
@@ -24,6 +25,47 @@ class Trajectory:
     u: np.ndarray
 
 
+def _controller_step(controller, n, d):
+    """``step(x) -> u`` of ``controller`` (reset), checked against the plant's ``n`` and ``d``."""
+    if callable(getattr(controller, "step", None)) and callable(getattr(controller, "reset", None)):
+        dims = (getattr(controller, "n", n), getattr(controller, "d", d))
+        if dims != (n, d):
+            raise ValueError(f"controller has n = {dims[0]} states and d = {dims[1]} inputs but "
+                             f"system has n = {n}, d = {d}; use a controller designed for this "
+                             "plant")
+        controller.reset()
+        return controller.step
+    want = f"an object with reset() and step(x), or a real gain of shape ({d}, {n})"
+    if callable(getattr(controller, "controller", None)):
+        raise TypeError(f"controller must be {want}, got a {type(controller).__name__}; pass "
+                        "result.controller()")
+    try:
+        K = as_matrix(controller, "controller", (d, n))
+    except TypeError:
+        raise TypeError(f"controller must be {want}, got {describe(controller)}") from None
+    return lambda x: K @ x
+
+
+def _input(u, k, d):
+    """The controller's output at step ``k`` as an array of shape (d,)."""
+    u = np.asarray(u)
+    if u.size != d or u.dtype.kind not in "biuf":
+        raise ValueError(f"controller.step returned {u.size} {u.dtype} entries at step k = {k}, "
+                         f"expected {d} real numbers (one per input of the system)")
+    return u.reshape(d)
+
+
+def _diverged(x, u, k):
+    """The library's RuntimeWarning for a state ``x[k + 1]`` that is no longer finite, and the
+    rest of the trajectory set to NaN."""
+    x[k + 2:], u[k + 1:] = np.nan, np.nan
+    peak = float(np.max(np.abs(x[:k + 1])))
+    warnings.warn(f"simulate: the state became non-finite at step k = {k + 1} of {len(u)} (the "
+                  f"closed loop diverges; |x|_inf had reached {peak:.3g}); the simulation "
+                  f"stopped there: x[{k + 1}] holds inf or NaN, x[{k + 2}:] and u[{k + 1}:] are "
+                  "NaN", RuntimeWarning, stacklevel=3)
+
+
 def simulate(system, controller, x0, w, eta=None):
     """Simulate ``x_{k+1} = A x_k + B u_k + w_k`` with ``u_k = (K x)_k + eta_k``.
 
@@ -31,9 +73,9 @@ def simulate(system, controller, x0, w, eta=None):
     ----------
     system : LinearSystem
         The plant (e.g. the true system).
-    controller : object or numpy.ndarray, shape (d, n)
-        An object with ``reset()`` and ``step(x) -> u`` (e.g. ``SLSController``), or a
-        static gain.
+    controller : object or array_like, shape (d, n)
+        An object with ``reset()`` and ``step(x) -> u`` (e.g. ``SLSController``; its ``n`` and
+        ``d`` must be the system's), or a static gain.
     x0 : array_like, shape (n,)
         Initial condition.
     w : array_like, shape (T, n)
@@ -44,25 +86,35 @@ def simulate(system, controller, x0, w, eta=None):
     Returns
     -------
     Trajectory
+
+    Raises
+    ------
+    TypeError, ValueError
+        For arguments of the wrong type, complex or non-finite entries, or shapes that do not
+        match the system (a controller of another state or input dimension included).
+
+    Warns
+    -----
+    RuntimeWarning
+        When the closed loop diverges until the state overflows: the warning names the step
+        ``k`` where ``x_k`` first became inf or NaN; the simulation stops there (the controller
+        never sees a non-finite state) and the rest of the trajectory is NaN.
     """
-    if not isinstance(system, LinearSystem):
-        raise TypeError(f"system must be a LinearSystem, got {type(system).__name__}")
+    check_type(system, "system", LinearSystem)
     n, d = system.n, system.d
     x0 = as_vector(x0, "x0", n)
     w = as_matrix(w, "w", (None, n))
     T = w.shape[0]
     eta = np.zeros((T, d)) if eta is None else as_matrix(eta, "eta", (T, d))
-    if isinstance(controller, np.ndarray):
-        K = as_matrix(controller, "controller", (d, n))
-        step = lambda x: K @ x
-    else:
-        controller.reset()
-        step = controller.step
+    step = _controller_step(controller, n, d)
     x = np.empty((T + 1, n))
     u = np.empty((T, d))
     x[0] = x0
-    for k in range(T):
-        u[k] = step(x[k]) + eta[k]
-        x[k + 1] = system.A @ x[k] + system.B @ u[k] + w[k]
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(T):
+            u[k] = _input(step(x[k]), k, d) + eta[k]
+            x[k + 1] = system.A @ x[k] + system.B @ u[k] + w[k]
+            if not (np.isfinite(x[k + 1]).all() and np.isfinite(u[k]).all()):
+                _diverged(x, u, k)
+                break
     return Trajectory(x, u)
-

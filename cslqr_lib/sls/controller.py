@@ -3,6 +3,8 @@ realisation (Section 3.3, via Theorem 2 of Anderson et al., "System level
 synthesis", Annual Reviews in Control 2019)."""
 import numpy as np
 
+from ..validation import as_taps, as_vector
+
 
 class SLSController:
     """The dynamic state feedback ``u = Phi_u Phi_x^{-1} x`` for FIR taps.
@@ -19,12 +21,21 @@ class SLSController:
         State responses, ``phi_x[0] = I``.
     phi_u : array_like, shape (L, d, n)
         Input responses.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For complex, non-finite or non-numeric taps, shapes that do not match, or
+        ``phi_x[0] != I``.
     """
 
     def __init__(self, phi_x, phi_u):
-        self.phi_x = np.asarray(phi_x, dtype=float)
-        self.phi_u = np.asarray(phi_u, dtype=float)
+        self.phi_x = as_taps(phi_x, "phi_x")
         self.L, self.n = self.phi_x.shape[0], self.phi_x.shape[1]
+        if self.phi_x.shape[2] != self.n:
+            raise ValueError(f"phi_x must have shape (L, n, n) (square taps), got "
+                             f"{self.phi_x.shape}")
+        self.phi_u = as_taps(phi_u, "phi_u", (self.L, None, self.n))
         self.d = self.phi_u.shape[1]
         if not np.allclose(self.phi_x[0], np.eye(self.n)):
             raise ValueError("phi_x[0] must be the identity (Phi_x(1) = I in eq. 3.4)")
@@ -40,14 +51,14 @@ class SLSController:
         Parameters
         ----------
         x : array_like, shape (n,)
-            The state ``x_k``.
+            The state ``x_k`` (finite).
 
         Returns
         -------
         numpy.ndarray, shape (d,)
         """
         Lm = self.L - 1
-        delta = np.asarray(x, dtype=float) - np.einsum("tij,tj->i", self.phi_x[1:], self._past)
+        delta = as_vector(x, "x", self.n) - np.einsum("tij,tj->i", self.phi_x[1:], self._past)
         u = self.phi_u[0] @ delta + np.einsum("tij,tj->i", self.phi_u[1:], self._past)
         if Lm > 0:
             self._past = np.vstack([delta[None], self._past[:-1]])
