@@ -7,6 +7,8 @@ them with brute force over disturbance vertices.
 """
 import numpy as np
 
+from ..validation import as_bool, as_choice, as_matrix, as_nonneg, as_taps, as_vector
+
 
 def cumulative_row_l1(F, taps):
     """``c[k-1, j] = ||F_j Phi[k:1]||_1`` for ``k = 1 .. L`` (the sums of Proposition 2.1).
@@ -53,8 +55,20 @@ def worst_case_values(F, taps, x0, sigma_w, c_tau=0.0, start_k=1):
     -------
     numpy.ndarray, shape (L - start_k + 1, m)
         Row ``i`` is ``k = start_k + i``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For complex, non-finite or non-numeric arrays, shapes that do not match, negative
+        ``sigma_w`` or ``c_tau``, or ``start_k`` not 0 or 1.
     """
-    taps = np.asarray(taps, dtype=float)
+    F, taps = as_matrix(F, "F"), as_taps(taps, "taps")
+    if taps.shape[1] != F.shape[1]:
+        raise ValueError(f"taps have {taps.shape[1]} outputs (shape {taps.shape}) but F has "
+                         f"{F.shape[1]} columns; F must constrain the responses' outputs")
+    x0 = as_vector(x0, "x0", taps.shape[2])
+    sigma_w, c_tau = as_nonneg(sigma_w, "sigma_w"), as_nonneg(c_tau, "c_tau")
+    start_k = as_choice(start_k, "start_k", (0, 1))
     L = taps.shape[0]
     c = cumulative_row_l1(F, taps)                        # c[k-1]
     a = np.einsum("jr,trc,c->tj", F, taps, x0)           # a[t-1] = F Phi(t) x0
@@ -115,6 +129,17 @@ def tightening(tau, sigma_w, x0):
     return tau / (1.0 - tau) * max(sigma_w, float(np.max(np.abs(x0))) if len(x0) else 0.0)
 
 
+def _check_l1_args(phi_x, phi_u, V, eps_A_inf, eps_B_inf, paper_l1):
+    phi_x = as_taps(phi_x, "phi_x")
+    L, n = phi_x.shape[:2]
+    if phi_x.shape[2] != n:
+        raise ValueError(f"phi_x must have shape (L, n, n) (square taps), got {phi_x.shape}")
+    phi_u = as_taps(phi_u, "phi_u", (L, None, n))
+    V = None if V is None else as_matrix(V, "V", (n, n))
+    return (phi_x, phi_u, V, as_nonneg(eps_A_inf, "eps_A_inf"), as_nonneg(eps_B_inf, "eps_B_inf"),
+            as_bool(paper_l1, "paper_l1"))
+
+
 def l1_robustness(phi_x, phi_u, V, eps_A_inf, eps_B_inf, paper_l1=False):
     """Left side of the L1 constraint of (3.6).
 
@@ -138,7 +163,15 @@ def l1_robustness(phi_x, phi_u, V, eps_A_inf, eps_B_inf, paper_l1=False):
     Returns
     -------
     float
+
+    Raises
+    ------
+    TypeError, ValueError
+        For complex, non-finite or non-numeric taps, shapes that do not match, negative budgets
+        or a ``paper_l1`` that is not a bool.
     """
+    phi_x, phi_u, V, eps_A_inf, eps_B_inf, paper_l1 = _check_l1_args(
+        phi_x, phi_u, V, eps_A_inf, eps_B_inf, paper_l1)
     rx = np.abs(phi_x).sum(axis=(0, 2)).max()
     ru = np.abs(phi_u).sum(axis=(0, 2)).max()
     v = np.abs(V).sum(axis=1).max() if V is not None else 0.0

@@ -4,9 +4,19 @@ Taps are arrays of shape (L, p, m) with ``taps[0] = G_1`` (the paper's
 ``Phi(1)``). The H2 and L1 norms are exact; :func:`hinf_norm` returns a
 *certified upper bound* on the H-infinity norm (Section 1.2 defines all three).
 """
+import warnings
+
 import numpy as np
 
-from ..validation import as_taps
+from ..validation import as_int, as_real, as_taps
+
+#: The range of ``rtol`` :func:`hinf_bounds` accepts (below it the branch and bound needs
+#: millions of frequencies; at 1 the bracket is a factor of 2).
+RTOL_RANGE = (1e-9, 1.0)
+#: Most frequencies :func:`hinf_bounds` evaluates in one refinement round.
+MAX_CELLS = 2 ** 21
+#: Largest initial grid :func:`hinf_bounds` accepts.
+MAX_GRID = 2 ** 20 + 1
 
 
 def h2_norm(taps):
@@ -92,6 +102,24 @@ def sigma_on_grid(taps, n_grid):
     return np.pi * np.arange(n_grid) / (n_grid - 1), _sigma_max(Gf)
 
 
+def _check_bracket_args(taps, rtol, n_grid, max_iter):
+    taps = as_taps(taps)
+    rtol = as_real(rtol, "rtol", *RTOL_RANGE, hint=" (the relative width of the bracket; "
+                   "below 1e-9 the branch and bound would need millions of frequencies)")
+    if n_grid is not None:
+        low = (taps.shape[0] + 2) // 2 + 1
+        n_grid = as_int(n_grid, "n_grid", low, MAX_GRID,
+                        hint=f" (the FFT of L = {taps.shape[0]} taps needs n_grid >= {low})")
+    return taps, rtol, n_grid, as_int(max_iter, "max_iter", 0, 1000)
+
+
+def _sigma_at(taps, omegas):
+    """``sigma_max(G(e^{jw}))`` at ``omegas``, in chunks that keep the memory bounded."""
+    size = max(256, 2 ** 22 // (taps.shape[0] + taps.shape[1] * taps.shape[2]))
+    return np.concatenate([_sigma_max(freq_response(taps, omegas[i:i + size]))
+                           for i in range(0, len(omegas), size)])
+
+
 def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
     """Certified bracket ``lower <= ||G||_Hinf <= upper`` with ``upper <= lower (1 + rtol)``.
 
@@ -103,13 +131,14 @@ def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
     Parameters
     ----------
     taps : array_like, shape (L, p, m)
-        ``taps[k-1] = G_k``.
+        ``taps[k-1] = G_k``, real and finite.
     rtol : float
-        Target relative width of the bracket.
+        Target relative width of the bracket, in ``[1e-9, 1]`` (:data:`RTOL_RANGE`).
     n_grid : int or None
-        Initial FFT grid on ``[0, pi]`` (default ``max(257, 16 L + 1)``).
+        Initial FFT grid on ``[0, pi]``, in ``[(L + 2) // 2 + 1, MAX_GRID]`` (default
+        ``max(257, 16 L + 1)``).
     max_iter : int
-        Refinement rounds before returning the (looser) honest bracket.
+        Refinement rounds, in ``[0, 1000]``, before returning the (looser) honest bracket.
 
     Returns
     -------
@@ -117,12 +146,28 @@ def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
         The bracket.
     omega : float
         A frequency where ``lower`` is attained.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For complex, non-finite or non-numeric taps, or an argument out of its range.
+
+    Warns
+    -----
+    RuntimeWarning
+        When a round would evaluate more than :data:`MAX_CELLS` frequencies: the (looser)
+        honest bracket reached so far is returned.
     """
-    taps = as_taps(taps)
+    taps, rtol, n_grid, max_iter = _check_bracket_args(taps, rtol, n_grid, max_iter)
     L = taps.shape[0]
-    lip = float(sum((k + 1) * np.linalg.norm(taps[k], 2) for k in range(L)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        lip = float(sum((k + 1) * np.linalg.norm(taps[k], 2) for k in range(L)))
     if lip == 0.0:
         return 0.0, 0.0, 0.0
+    if not np.isfinite(lip):
+        raise ValueError(f"taps are too large for floating point (the Lipschitz constant "
+                         f"sum_k k ||G_k||_2 overflows; largest entry {np.abs(taps).max():.3g}); "
+                         "rescale them")
     n_grid = n_grid or max(257, 16 * L + 1)
     omegas, sig = sigma_on_grid(taps, n_grid)
     radius = np.pi / (n_grid - 1) / 2
@@ -134,10 +179,16 @@ def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
         if not open_.any():
             return lower, lower * (1 + rtol) if lower > 0 else lip * radius, w_best
         c = centers[open_]
+        if 8 * len(c) > MAX_CELLS:
+            warnings.warn(f"hinf_bounds: refining to rtol = {rtol:g} would evaluate "
+                          f"{8 * len(c)} frequencies in one round (more than {MAX_CELLS}); "
+                          "the looser honest bracket is returned: use a larger rtol",
+                          RuntimeWarning, stacklevel=2)
+            break
         offs = (2 * np.arange(8) - 7) / 8 * radius
         centers = np.clip((c[:, None] + offs[None, :]).ravel(), 0.0, np.pi)
         radius /= 8
-        values = _sigma_max(freq_response(taps, centers))
+        values = _sigma_at(taps, centers)
         i = int(np.argmax(values))
         if values[i] > lower:
             lower, w_best = float(values[i]), float(centers[i])
@@ -158,7 +209,7 @@ def hinf_norm(taps, rtol=1e-4):
     taps : array_like, shape (L, p, m)
         ``taps[k-1] = G_k``.
     rtol : float
-        Relative accuracy.
+        Relative accuracy, in ``[1e-9, 1]`` (:func:`hinf_bounds`).
 
     Returns
     -------
