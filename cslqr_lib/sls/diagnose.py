@@ -6,6 +6,9 @@ import cvxpy as cp
 import numpy as np
 
 from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
+from ..model.problem import ConstrainedLQR
+from ..model.systems import Uncertainty
+from ..validation import MAX_FIR_LENGTH, as_bool, as_positive_int, check_type
 from . import rows, solver
 from .constraints import l1_robustness
 from .program import MARGIN, fir_state_responses
@@ -28,7 +31,7 @@ def smallest_tau(prob, uncertainty, L, paper_l1=False):
     uncertainty : Uncertainty
         The infinity-norm budgets are used.
     L : int
-        FIR length.
+        FIR length, in ``[1, MAX_FIR_LENGTH]`` (:data:`cslqr_lib.validation.MAX_FIR_LENGTH`).
     paper_l1 : bool
         The printed stacked bound instead of the sound sum (errata.md, erratum 1).
 
@@ -38,9 +41,14 @@ def smallest_tau(prob, uncertainty, L, paper_l1=False):
 
     Raises
     ------
+    TypeError, ValueError
+        For bad arguments, before any solve.
     SolverFailedError
         When no solver of the chain solves the linear program.
     """
+    check_type(prob, "prob", ConstrainedLQR)
+    check_type(uncertainty, "uncertainty", Uncertainty)
+    L, paper_l1 = as_positive_int(L, "L", MAX_FIR_LENGTH), as_bool(paper_l1, "paper_l1")
     n, d = prob.n, prob.d
     key = (n, d, L, paper_l1)
     if key not in _PROGRAMS:

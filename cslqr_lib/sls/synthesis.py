@@ -24,7 +24,8 @@ import numpy as np
 from ..errors import InfeasibleError, SolverFailedError
 from ..model.problem import ConstrainedLQR, sqrt_psd
 from ..model.systems import Uncertainty
-from ..validation import as_nonneg, as_positive_int, as_unit_interval
+from ..validation import (MAX_FIR_LENGTH, as_bool, as_nonneg, as_positive_int, as_solver,
+                          as_unit_interval, check_type)
 from . import constraints as cons
 from . import diagnose, loop
 from .diagnose import smallest_tau
@@ -243,19 +244,22 @@ class Design:
                                info=dict({"hinf": pt.hinf, "hinf_method": "cuts"}, **(info or {})))
 
 
-def _validate_args(prob, L, uncertainty, gamma, tau, sigma_eta):
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
-    L = as_positive_int(L, "L")
-    if uncertainty is not None and not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty or None, "
-                        f"got {type(uncertainty).__name__}")
+#: The solvers ``synthesize(solver=...)`` accepts: those with an interface that adds the
+#: H-infinity cuts (:mod:`cslqr_lib.sls.cutsolvers`), i.e. the solvers of the fallback chain.
+SOLVERS = tuple(dict.fromkeys(name for name, _ in SOLVER_CHAIN))
+
+
+def _validate_args(prob, L, uncertainty, gamma, tau, sigma_eta, paper_l1, solver):
+    check_type(prob, "prob", ConstrainedLQR)
+    L = as_positive_int(L, "L", MAX_FIR_LENGTH)
+    check_type(uncertainty, "uncertainty", Uncertainty, allow_none=True)
     if uncertainty is None and (gamma is not None or tau is not None):
         raise ValueError("gamma and tau belong to the robust problem (3.6): pass uncertainty= too")
     gamma = None if gamma is None else as_unit_interval(gamma, "gamma")
     tau = None if tau is None else as_unit_interval(tau, "tau")
     sigma_eta = as_nonneg(sigma_eta, "sigma_eta")
-    return L, gamma, tau, sigma_eta
+    return (L, gamma, tau, sigma_eta, as_bool(paper_l1, "paper_l1"),
+            as_solver(solver, "solver", SOLVERS))
 
 
 def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
@@ -274,7 +278,7 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
     prob : ConstrainedLQR
         Designed on ``prob.system`` (the estimate).
     L : int
-        FIR length, at least 1.
+        FIR length, in ``[1, MAX_FIR_LENGTH]`` (:data:`cslqr_lib.validation.MAX_FIR_LENGTH`).
     uncertainty : Uncertainty or None
         Model-error budget; ``None`` for the nominal problem.
     gamma : float in [0, 1) or None
@@ -286,7 +290,8 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
     paper_l1 : bool
         The printed stacked L1 bound (3.3) instead of the sound sum (errata.md, erratum 1).
     solver : str or None
-        One cvxpy solver name instead of the fallback chain.
+        One solver instead of the fallback chain, in any case: ``"CLARABEL"`` or ``"SCS"``
+        (:data:`SOLVERS`, the solvers that take the H-infinity cuts), and installed.
 
     Returns
     -------
@@ -294,12 +299,16 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
 
     Raises
     ------
+    TypeError, ValueError
+        For bad arguments, before any solve (an unknown or uninstalled ``solver`` lists the
+        installed ones).
     InfeasibleError
         Naming the constraint family that cannot be met.
     SolverFailedError
         When no solver returns a certified answer.
     """
-    L, gamma, tau, sigma_eta = _validate_args(prob, L, uncertainty, gamma, tau, sigma_eta)
+    L, gamma, tau, sigma_eta, paper_l1, solver = _validate_args(
+        prob, L, uncertainty, gamma, tau, sigma_eta, paper_l1, solver)
     if uncertainty is not None and uncertainty.is_zero and gamma is None and tau is None:
         uncertainty = None
     chain = None if solver is None else ((solver, {}),)

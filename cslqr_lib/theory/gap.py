@@ -13,6 +13,7 @@ from ..model.problem import ConstrainedLQR
 from ..sls.solver import ProvenInfeasible
 from ..sls.synthesis import Design, SynthesisResult, synthesize
 from ..model.systems import Uncertainty
+from ..validation import MAX_FIR_LENGTH, as_bool, as_choice, as_positive_int, check_type
 
 
 @dataclass
@@ -49,6 +50,20 @@ class GapDetails:
     reason: str = ""
 
 
+def _check_args(true_prob, uncertainty, L, paper_l1, phi_star, factor):
+    check_type(true_prob, "true_prob", ConstrainedLQR)
+    check_type(uncertainty, "uncertainty", Uncertainty)
+    L = as_positive_int(L, "L", MAX_FIR_LENGTH)
+    check_type(phi_star, "phi_star", SynthesisResult, allow_none=True,
+               hint=" (a precomputed synthesize(true_prob, L))")
+    if phi_star is not None and phi_star.phi_u.shape[1:] != (true_prob.d, true_prob.n):
+        raise ValueError(f"phi_star has n = {phi_star.phi_u.shape[2]}, d = "
+                         f"{phi_star.phi_u.shape[1]} but true_prob has n = {true_prob.n}, d = "
+                         f"{true_prob.d}; pass synthesize(true_prob, L)")
+    as_choice(factor, "factor", (2, 3))
+    return L, as_bool(paper_l1, "paper_l1")
+
+
 def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None,
                            factor=2):
     """Compute ``M_zeta`` (4.3) via the doubly robust problem (4.2), as exact FIR problems.
@@ -79,11 +94,13 @@ def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_sta
     Returns
     -------
     GapDetails
+
+    Raises
+    ------
+    TypeError, ValueError
+        For bad arguments (a ``phi_star`` of other dimensions included), before any solve.
     """
-    if not isinstance(true_prob, ConstrainedLQR):
-        raise TypeError(f"true_prob must be a ConstrainedLQR, got {type(true_prob).__name__}")
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    L, paper_l1 = _check_args(true_prob, uncertainty, L, paper_l1, phi_star, factor)
     star = phi_star if phi_star is not None else synthesize(true_prob, L)
     L = star.L
     unc = uncertainty
@@ -91,8 +108,6 @@ def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_sta
     zeta_inf = cons.l1_robustness(star.phi_x, star.phi_u, None, unc.eps_A_inf, unc.eps_B_inf,
                                   paper_l1)
     details = GapDetails(star.cost, math.inf, zeta_2, zeta_inf, math.inf, star)
-    if factor not in (2, 3):
-        raise ValueError(f"factor must be 2 (eq. 4.2) or 3 (Appendix A), got {factor!r}")
     if zeta_inf >= 1 / factor:
         details.reason = (f"zeta_inf = {zeta_inf:.3f} >= 1/{factor}: the factor "
                           f"{factor} zeta/(1 - {factor} zeta) is undefined")
