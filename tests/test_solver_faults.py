@@ -132,5 +132,7 @@ def test_failing_tau_bounds_the_search_like_an_infeasible_one(prob, monkeypatch)
 
 def test_search_where_every_tau_fails_raises_solver_failed(prob, monkeypatch):
     _failing_above(monkeypatch, 0.0)
-    with pytest.raises(cl.SolverFailedError, match="no tau in .* gave a certified answer"):
+    with pytest.raises(cl.SearchInconclusiveError, match="infeasibility not proven") as info:
         cl.synthesize(prob, L, uncertainty=UNC)
+    assert isinstance(info.value, cl.SolverFailedError)      # still a failed solve
+    assert "every solver failed at tau" in str(info.value)
