@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.polytope import Polytope
-from ..validation import as_nonneg, as_vector
+from ..validation import as_nonneg, as_vector, check_type
 from .closed_loop import closed_loop
 from .simulate import simulate
 
@@ -89,8 +89,7 @@ def worst_case_inputs(controller, system, X, U, x0, sigma_w, sigma_eta=0.0, tol=
         When the closed loop is unstable (no finite worst case) or a ``b`` is not positive.
     """
     for name, P in (("X", X), ("U", U)):
-        if not isinstance(P, Polytope):
-            raise TypeError(f"{name} must be a Polytope, got {type(P).__name__}")
+        check_type(P, name, Polytope)
         if np.any(P.b <= 0):
             raise ValueError(f"{name}.b must be positive (the origin inside {name}) for ratios")
     sigma_w, sigma_eta = as_nonneg(sigma_w, "sigma_w"), as_nonneg(sigma_eta, "sigma_eta")

@@ -43,7 +43,7 @@ import math
 import numpy as np
 
 from ..model.systems import LinearSystem, Uncertainty, sample_in_uncertainty
-from ..validation import as_nonneg, as_positive_int
+from ..validation import as_nonneg, as_positive_int, check_type
 from .delta import in_budget, vertex_errors
 
 FAMILIES = ("rows", "sampled", "vertex", "interior")
@@ -149,10 +149,8 @@ def sample_errors(estimate, uncertainty, count, rng, mix=None):
         When ``count`` is not a positive int or ``mix`` names an unknown family or has negative
         fractions.
     """
-    if not isinstance(estimate, LinearSystem):
-        raise TypeError(f"estimate must be a LinearSystem, got {type(estimate).__name__}")
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(estimate, "estimate", LinearSystem)
+    check_type(uncertainty, "uncertainty", Uncertainty)
     count = as_positive_int(count, "count")
     mix = dict(MIX if mix is None else mix)
     unknown = sorted(set(mix) - set(FAMILIES))

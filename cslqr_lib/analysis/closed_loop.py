@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_discrete_are, solve_discrete_lyapunov
 
-from ..validation import as_matrix, as_positive_int
+from ..validation import as_matrix, as_positive_int, check_type
 from ..sls.norms import hinf_bounds
 from ..model.problem import sqrt_psd
 from ..model.systems import LinearSystem
@@ -101,8 +101,7 @@ def closed_loop(controller, system):
     -------
     ClosedLoop
     """
-    if not isinstance(system, LinearSystem):
-        raise TypeError(f"system must be a LinearSystem, got {type(system).__name__}")
+    check_type(system, "system", LinearSystem)
     n, d = system.n, system.d
     A_K, B_K, C_K, D_K = controller_matrices(controller, n, d)
     if D_K.shape != (d, n):

@@ -15,7 +15,7 @@ The paper's ``Delta_hat`` has the other sign for the model error; norms of
 """
 import numpy as np
 
-from ..validation import as_matrix, as_positive_int
+from ..validation import as_matrix, as_positive_int, check_type
 from ..sls.norms import hinf_bounds, l1_norm
 from ..model.systems import LinearSystem, Uncertainty
 
@@ -211,8 +211,7 @@ def vertex_errors(n, d, uncertainty):
     list of tuple
         Pairs ``(Delta_A, Delta_B)`` of shapes ``(n, n)`` and ``(n, d)``.
     """
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(uncertainty, "uncertainty", Uncertainty)
     eA = min(uncertainty.eps_A_2, uncertainty.eps_A_inf)
     eB = min(uncertainty.eps_B_2, uncertainty.eps_B_inf)
     return [(a, b) for a in _signed_entries(n, n, eA) for b in _signed_entries(n, d, eB)]

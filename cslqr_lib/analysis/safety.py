@@ -41,7 +41,7 @@ from ..model.systems import LinearSystem, Uncertainty, perturb
 from ..runtime.sweep import sweep
 from ..sls.synthesis import synthesize
 from ..theory.estimation import worst_case_peaks
-from ..validation import as_nonneg, as_positive_int
+from ..validation import as_nonneg, as_positive_int, check_type
 from .adversary import simulate_worst_case
 from .boundary import classify, sample_errors
 from .closed_loop import closed_loop
@@ -224,8 +224,7 @@ def check_errors(controller, problem, uncertainty, errors, sigma_eta=0.0):
     ValueError
         When ``errors`` is empty.
     """
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(uncertainty, "uncertainty", Uncertainty)
     if len(errors) == 0:
         raise ValueError("errors is empty; pass at least one (family, Delta_A, Delta_B)")
     sigma_eta = as_nonneg(sigma_eta, "sigma_eta")
@@ -305,8 +304,7 @@ def check_setting(setting):
     TypeError
         When ``setting`` is not a SafetySetting.
     """
-    if not isinstance(setting, SafetySetting):
-        raise TypeError(f"setting must be a SafetySetting, got {type(setting).__name__}")
+    check_type(setting, "setting", SafetySetting)
     t0 = time.perf_counter()
     prob, unc = setting.problem(), setting.uncertainty()
     with warnings.catch_warnings(record=True) as caught:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..validation import check_type
 from .safety import SettingResult
 
 
@@ -87,8 +88,7 @@ class SafetyCounts:
         TypeError
             When ``result`` is not a SettingResult.
         """
-        if not isinstance(result, SettingResult):
-            raise TypeError(f"result must be a SettingResult, got {type(result).__name__}")
+        check_type(result, "result", SettingResult)
         self.settings += 1
         self.seconds += result.synth_seconds + result.check_seconds
         if result.status == "infeasible":

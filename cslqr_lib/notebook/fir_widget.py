@@ -20,6 +20,7 @@ from ..model.systems import Uncertainty
 from ..plotting.live import LiveLines, LiveResponses, finite_range, legend_style, nice_ceil
 from ..sls.synthesis import SynthesisResult, synthesize
 from ..theory.erratum import design_at
+from ..validation import check_type
 from .widgets import LiveFigure, slider
 
 TINY = 1e-16   # a zero tail is drawn at this height on the log axis
@@ -93,8 +94,7 @@ class FIRHorizonWidget(LiveFigure):
 
     def __init__(self, prob=None, L=15, eps=0.02):
         self.prob = section6.problem() if prob is None else prob
-        if not isinstance(self.prob, ConstrainedLQR):
-            raise TypeError(f"prob must be a ConstrainedLQR, got {type(self.prob).__name__}")
+        check_type(self.prob, "prob", ConstrainedLQR)
         self._initial = (int(L), float(eps))
         self.J_star = lqr_cost(self.prob.system, self.prob.Q, self.prob.R)
         super().__init__(figsize=(13, 3.5))

@@ -23,6 +23,7 @@ from ..model.systems import LinearSystem, Uncertainty, perturb, sample_in_uncert
 from ..plotting.live import LiveBand, LiveLines, finite_range, legend_style
 from ..sls.synthesis import SynthesisResult, synthesize
 from ..theory import estimation as es
+from ..validation import check_type
 from .memo import KeyedCache, make_key
 from .widgets import LiveFigure, slider
 
@@ -108,10 +109,8 @@ class LearningWidget(LiveFigure):
         self.true = true if true_system is None else true_system
         self.prob = p if prob is None else prob
         self.uncertainty = unc if uncertainty is None else uncertainty
-        if not isinstance(self.true, LinearSystem):
-            raise TypeError(f"true_system must be a LinearSystem, got {type(self.true).__name__}")
-        if not isinstance(self.prob, ConstrainedLQR):
-            raise TypeError(f"prob must be a ConstrainedLQR, got {type(self.prob).__name__}")
+        check_type(self.true, "true_system", LinearSystem)
+        check_type(self.prob, "prob", ConstrainedLQR)
         self.L, self.n_trials = int(L), int(n_trials)
         self.systems = [sample_in_uncertainty(self.prob.system, self.uncertainty,
                                               rng=np.random.default_rng(100 + i))

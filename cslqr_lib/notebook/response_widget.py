@@ -19,6 +19,7 @@ from ..model import section6
 from ..model.problem import ConstrainedLQR
 from ..plotting.live import LiveBand, LiveResponses, constraint_lines
 from ..sls.synthesis import SynthesisResult, synthesize
+from ..validation import check_type
 from .widgets import LiveFigure, slider
 
 
@@ -85,8 +86,7 @@ class ResponseTubeWidget(LiveFigure):
 
     def __init__(self, prob=None, L=15, x0=(5.0, -1.5)):
         self.prob = section6.problem() if prob is None else prob
-        if not isinstance(self.prob, ConstrainedLQR):
-            raise TypeError(f"prob must be a ConstrainedLQR, got {type(self.prob).__name__}")
+        check_type(self.prob, "prob", ConstrainedLQR)
         self._initial = (int(L), float(x0[0]), float(x0[1]))
         super().__init__(figsize=(13, 3.3))
 

@@ -27,6 +27,7 @@ from ..plotting.live import COARSE, LiveBand, LiveLines, constraint_lines, legen
 from ..sls.constraints import tightening
 from ..sls.synthesis import SynthesisResult, synthesize
 from ..theory.erratum import design_at
+from ..validation import check_type
 from .widgets import LiveFigure, slider
 
 PANELS = (("x", 0), ("x", 1), ("u", 0))   # (signal, coordinate) of each panel
@@ -127,8 +128,7 @@ class RobustTubeWidget(LiveFigure):
 
     def __init__(self, prob=None, L=15, eps=0.03, n_systems=6, k_worst=20, horizon=40):
         self.prob = section6.problem() if prob is None else prob
-        if not isinstance(self.prob, ConstrainedLQR):
-            raise TypeError(f"prob must be a ConstrainedLQR, got {type(self.prob).__name__}")
+        check_type(self.prob, "prob", ConstrainedLQR)
         self.L, self.n_systems, self.k_worst, self.horizon = int(L), int(n_systems), int(k_worst), \
             int(horizon)
         self._eps = float(eps)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_nonneg
+from ..validation import as_nonneg, check_type
 from ..errors import InfeasibleError
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import smallest_tau, synthesize
@@ -268,7 +268,5 @@ def reduction_map(prob, L, uncertainty, r_x_values, x0_norms, x0_direction=None)
 
 
 def _check(prob, uncertainty):
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
+    check_type(uncertainty, "uncertainty", Uncertainty)

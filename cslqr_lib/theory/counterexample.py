@@ -17,6 +17,7 @@ from ..analysis.tube import worst_case_tube
 from ..model.systems import Uncertainty, sample_in_uncertainty
 from ..sls.constraints import tightening
 from ..sls.synthesis import SynthesisResult
+from ..validation import check_type
 from .erratum import L1Comparison, compare_l1
 
 
@@ -82,8 +83,7 @@ def margins(res, system, T=300):
     -------
     Margin
     """
-    if not isinstance(res, SynthesisResult):
-        raise TypeError(f"res must be a SynthesisResult, got {type(res).__name__}")
+    check_type(res, "res", SynthesisResult)
     if res.sigma_eta != 0:
         raise ValueError("margins() checks the robust controller of (3.6); res has "
                          f"sigma_eta = {res.sigma_eta:g} (use a controller without excitation)")

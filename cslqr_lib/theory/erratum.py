@@ -18,6 +18,7 @@ from ..sls.constraints import l1_robustness
 from ..analysis.delta import realised_norms, vertex_errors
 from ..sls.synthesis import smallest_tau
 from ..model.systems import Uncertainty, perturb
+from ..validation import check_type
 
 
 @dataclass
@@ -65,8 +66,7 @@ def compare_l1(phi_x, phi_u, V, uncertainty):
     -------
     L1Comparison
     """
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(uncertainty, "uncertainty", Uncertainty)
     u = uncertainty
     printed = l1_robustness(phi_x, phi_u, V, u.eps_A_inf, u.eps_B_inf, paper_l1=True)
     sound = l1_robustness(phi_x, phi_u, V, u.eps_A_inf, u.eps_B_inf, paper_l1=False)

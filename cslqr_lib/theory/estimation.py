@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_nonneg, as_positive_int, as_vector
+from ..validation import as_nonneg, as_positive_int, as_vector, check_type
 from ..analysis.closed_loop import closed_loop, impulse_with_tail, responses
 from ..model.polytope import Polytope
 from ..model.systems import LinearSystem
@@ -63,8 +63,7 @@ def simulate_batch(system, controller, x0, w, eta=None):
     u : numpy.ndarray, shape (N, T, d)
         Inputs.
     """
-    if not isinstance(system, LinearSystem):
-        raise TypeError(f"system must be a LinearSystem, got {type(system).__name__}")
+    check_type(system, "system", LinearSystem)
     n, d = system.n, system.d
     x0 = as_vector(x0, "x0", n)
     w = np.asarray(w, dtype=float)
@@ -326,8 +325,7 @@ def worst_case_peaks(controller, system, X, U, x0, sigma_w, sigma_eta, tol=1e-10
         The same for ``u``.
     """
     for name, P in (("X", X), ("U", U)):
-        if not isinstance(P, Polytope):
-            raise TypeError(f"{name} must be a Polytope, got {type(P).__name__}")
+        check_type(P, name, Polytope)
         if np.any(P.b <= 0):
             raise ValueError(f"{name}.b must be positive (the origin inside {name}) for ratios")
     cl = closed_loop(controller, system)

@@ -40,7 +40,7 @@ from ..sls.program import S_MAX, get_program
 from ..sls.search import minimise_over_tau
 from ..sls.solver import ProvenInfeasible
 from ..sls.synthesis import Design
-from ..validation import as_positive_int, as_unit_interval
+from ..validation import as_positive_int, as_unit_interval, check_type
 
 GAMMA_MAX = 1 - 1 / S_MAX      # the same ceiling on gamma as the synthesis (s <= S_MAX)
 
@@ -174,10 +174,8 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
     InfeasibleError
         When (3.6) is infeasible even with ``sigma_eta = 0``.
     """
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
+    check_type(uncertainty, "uncertainty", Uncertainty)
     if np.any(prob.x0 != 0):
         raise ValueError(f"largest_sigma_eta needs x0 = 0 (the homogeneity argument), got "
                          f"x0 = {prob.x0}; use prob.replace(x0=np.zeros({prob.n}))")

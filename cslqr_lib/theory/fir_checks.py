@@ -20,16 +20,15 @@ from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from ..sls.norms import hinf_bounds, sigma_on_grid, stack_taps
 from ..sls.synthesis import SynthesisResult, synthesize
+from ..validation import check_type
 
 
 def _check_prob(prob):
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
 
 
 def _check_unc(uncertainty):
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(uncertainty, "uncertainty", Uncertainty)
 
 
 @dataclass
@@ -198,8 +197,7 @@ def hinf_sdp(res, uncertainty, n_grid=9, solver=None):
     HinfSDP
     """
     _check_unc(uncertainty)
-    if not isinstance(res, SynthesisResult):
-        raise TypeError(f"res must be a SynthesisResult, got {type(res).__name__}")
+    check_type(res, "res", SynthesisResult)
     G = stack_taps(res.phi_x, res.phi_u, uncertainty.eps_A_2, uncertainty.eps_B_2)
     h = cp.Variable(nonneg=True)
     sdp = cp.Problem(cp.Minimize(h), lmi.hinf_lmi([cp.Constant(g) for g in G], h, G.shape[2]))

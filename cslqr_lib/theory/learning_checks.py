@@ -18,11 +18,11 @@ from ..model.systems import LinearSystem, sample_in_uncertainty
 from ..sls.synthesis import synthesize
 from ..theory import bounds as bd
 from ..theory import estimation as es
+from ..validation import check_type
 
 
 def _check_system(system, name="true_system"):
-    if not isinstance(system, LinearSystem):
-        raise TypeError(f"{name} must be a LinearSystem, got {type(system).__name__}")
+    check_type(system, name, LinearSystem)
 
 
 def infeasible_families(prob, L, settings):
@@ -42,8 +42,7 @@ def infeasible_families(prob, L, settings):
     list of str or None
         The failing family per setting (None where the synthesis is feasible).
     """
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
     out = []
     for unc, sigma_eta in settings:
         try:
@@ -277,8 +276,7 @@ def safety_check(controller, true_system, prob, uncertainty, sigma_eta, n_system
     SafetyCheck
     """
     _check_system(true_system)
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
     rng = np.random.default_rng(rng)
     systems = [true_system] + [sample_in_uncertainty(prob.system, uncertainty, rng=rng)
                                for _ in range(int(n_systems))]

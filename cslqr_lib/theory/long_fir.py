@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.systems import Uncertainty, perturb
+from ..validation import check_type
 from .suboptimality import EstimateOutcome, Experiment
 
 
@@ -85,8 +86,7 @@ def theorem_a5_at_length(exp, eps, seed=0, margin=0):
     ValueError
         When (4.2) with the factor-3 sets is infeasible at ``eps`` (no ``K_c``, no ``L_min``).
     """
-    if not isinstance(exp, Experiment):
-        raise TypeError(f"exp must be an Experiment, got {type(exp).__name__}")
+    check_type(exp, "exp", Experiment)
     unc = Uncertainty.uniform(float(eps))
     estimate = perturb(exp.true_prob.system, unc, rng=np.random.default_rng(seed))
     probe = exp.outcome(estimate, unc, exp.L_gap)

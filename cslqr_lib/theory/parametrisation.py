@@ -18,11 +18,11 @@ from ..analysis.simulate import simulate
 from ..analysis.tube import worst_case_disturbance, worst_case_tube
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import SynthesisResult, synthesize
+from ..validation import check_type
 
 
 def _check_prob(prob):
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
 
 
 @dataclass
@@ -279,8 +279,7 @@ def cost_three_ways(res, prob, sigma=0.1, T=40_000, rng=1):
     CostThreeWays
     """
     _check_prob(prob)
-    if not isinstance(res, SynthesisResult):
-        raise TypeError(f"res must be a SynthesisResult, got {type(res).__name__}")
+    check_type(res, "res", SynthesisResult)
     K, sys_ = res.controller(), prob.system
     half = np.sqrt(3) * sigma                                   # uniform on [-h, h]: variance sigma^2
     w = np.random.default_rng(rng).uniform(-half, half, size=(int(T), sys_.n))

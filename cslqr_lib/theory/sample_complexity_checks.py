@@ -12,6 +12,7 @@ import numpy as np
 
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import synthesize
+from ..validation import check_type
 from . import bounds as bd
 from .gap import robustness_gap
 
@@ -169,8 +170,7 @@ def corollary_5_2(true_prob, constants, sigma_eta, Ts=(1e3, 1e4, 1e5, 1e6), L_st
     -------
     Corollary52
     """
-    if not isinstance(true_prob, ConstrainedLQR):
-        raise TypeError(f"true_prob must be a ConstrainedLQR, got {type(true_prob).__name__}")
+    check_type(true_prob, "true_prob", ConstrainedLQR)
     sys_, sw = true_prob.system, true_prob.sigma_w
     n, d = sys_.n, sys_.d
     c = constants

@@ -20,6 +20,7 @@ from .gap import robustness_gap_details
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import synthesize
 from ..model.systems import Uncertainty, perturb
+from ..validation import check_type
 
 
 @dataclass
@@ -115,8 +116,7 @@ class Experiment:
     """
 
     def __init__(self, true_prob, L_gap=30, paper_l1=False):
-        if not isinstance(true_prob, ConstrainedLQR):
-            raise TypeError(f"true_prob must be a ConstrainedLQR, got {type(true_prob).__name__}")
+        check_type(true_prob, "true_prob", ConstrainedLQR)
         self.true_prob, self.L_gap, self.paper_l1 = true_prob, L_gap, paper_l1
         self.star = synthesize(true_prob, L_gap)
         self.J_lqr = lqr_cost(true_prob.system, true_prob.Q, true_prob.R)

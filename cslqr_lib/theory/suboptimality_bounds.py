@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..validation import as_positive_int
+from ..validation import as_positive_int, check_type
 from .gap import GapDetails
 from ..sls.norms import hinf_norm
 from ..model.systems import LinearSystem
@@ -252,8 +252,7 @@ def lemma_a4_constants(phi_c, true_system, estimate, L, zeta_2, zeta_inf, n_taps
     """
     from ..analysis.closed_loop import closed_loop, responses
     for name, s in (("true_system", true_system), ("estimate", estimate)):
-        if not isinstance(s, LinearSystem):
-            raise TypeError(f"{name} must be a LinearSystem, got {type(s).__name__}")
+        check_type(s, name, LinearSystem)
     L = as_positive_int(L, "L")
     dA, dB = true_system.A - estimate.A, true_system.B - estimate.B
     Px, Pu = phi_c.phi_x, phi_c.phi_u

@@ -17,6 +17,7 @@ from ..analysis.closed_loop import closed_loop, responses
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty, sample_in_uncertainty
 from ..sls.synthesis import SynthesisResult, smallest_tau, synthesize
+from ..validation import check_type
 from . import counterexample, erratum
 
 
@@ -235,8 +236,7 @@ def feasibility_curves(prob, L, eps_grid, seed=0, tol=2e-4):
     -------
     FeasibilityCurves
     """
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
     eps_grid = np.asarray(eps_grid, dtype=float)
     tp = erratum.smallest_tau_curve(prob, L, eps_grid, paper_l1=True, seed=seed)
     ts = erratum.smallest_tau_curve(prob, L, eps_grid, paper_l1=False, seed=seed)
@@ -310,8 +310,7 @@ def printed_bound_search(prob, L, eps=0.075, gamma=0.99, tau=0.77, seed=0, **sea
     -------
     PrintedBoundSearch
     """
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
     unc = Uncertainty.uniform(float(eps))
     p = prob.replace(system=erratum.design_at(prob, eps, seed))
     taus = {"printed": smallest_tau(p, unc, L, paper_l1=True), "sound": smallest_tau(p, unc, L)}

@@ -55,7 +55,7 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
-from ..validation import as_positive_int, as_vector
+from ..validation import as_positive_int, as_vector, check_type
 from ..errors import InfeasibleError
 from ..sls import rows, solver
 from ..model.problem import ConstrainedLQR, sqrt_psd
@@ -249,10 +249,8 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
     InfeasibleError
         When no design with ``x_H`` in the terminal box exists for this tube.
     """
-    if not isinstance(prob, ConstrainedLQR):
-        raise TypeError(f"prob must be a ConstrainedLQR, got {type(prob).__name__}")
-    if not isinstance(uncertainty, Uncertainty):
-        raise TypeError(f"uncertainty must be an Uncertainty, got {type(uncertainty).__name__}")
+    check_type(prob, "prob", ConstrainedLQR)
+    check_type(uncertainty, "uncertainty", Uncertainty)
     H = as_positive_int(H, "H")
     if terminal_radius is None or not terminal_radius > 0:
         raise ValueError(f"terminal_radius must be a positive number, got {terminal_radius!r}")
