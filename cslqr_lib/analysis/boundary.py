@@ -43,7 +43,7 @@ import math
 import numpy as np
 
 from ..model.systems import LinearSystem, Uncertainty, sample_in_uncertainty
-from ..validation import as_nonneg, as_positive_int, check_type
+from ..validation import as_nonneg, as_positive_int, as_rng, check_type
 from .delta import in_budget, vertex_errors
 
 FAMILIES = ("rows", "sampled", "vertex", "interior")
@@ -160,7 +160,7 @@ def sample_errors(estimate, uncertainty, count, rng, mix=None):
     counts = {f: math.floor(count * mix.get(f, 0.0) / total) for f in FAMILIES}
     counts["rows"] = min(count, math.ceil(count * mix.get("rows", 0.0) / total))
     counts["sampled"] += count - sum(counts.values())
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     n, d = estimate.n, estimate.d
     u = uncertainty
     vertices = vertex_errors(n, d, u)

@@ -4,7 +4,7 @@ around them.
 """
 import numpy as np
 
-from ..validation import as_positive_int
+from ..validation import as_positive_int, as_rng
 from .polytope import Polytope
 from .problem import ConstrainedLQR
 from .systems import LinearSystem
@@ -41,7 +41,7 @@ def random_plant(n, d, rng=None, radius=(0.85, 1.02), angle=(0.05, 0.6), gain=(0
     n, d = as_positive_int(n, "n"), as_positive_int(d, "d")
     if d > n:
         raise ValueError(f"d = {d} inputs for n = {n} states: use d <= n")
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     M = np.zeros((n, n))
     for i in range(0, n - 1, 2):
         r, a = rng.uniform(*radius), rng.uniform(*angle)

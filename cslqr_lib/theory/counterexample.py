@@ -17,7 +17,7 @@ from ..analysis.tube import worst_case_tube
 from ..model.systems import Uncertainty, sample_in_uncertainty
 from ..sls.constraints import tightening
 from ..sls.synthesis import SynthesisResult
-from ..validation import check_type
+from ..validation import as_rng, check_type
 from .erratum import L1Comparison, compare_l1
 
 
@@ -224,7 +224,7 @@ def search_violation(res, uncertainty=None, n_random=200, n_starts=3, maxfev=300
         raise TypeError("pass uncertainty= (res has none: it is not a robust synthesis)")
     centre = res.problem.system
     n, d = centre.n, centre.d
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     seen = []                                    # (utilisation, tightening_used, (dA, dB), stage)
 
     def evaluate(dA, dB, stage):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_nonneg, as_positive_int, as_vector, check_type
+from ..validation import as_nonneg, as_positive_int, as_rng, as_vector, check_type
 from ..analysis.closed_loop import closed_loop, impulse_with_tail, responses
 from ..model.polytope import Polytope
 from ..model.systems import LinearSystem
@@ -37,7 +37,7 @@ def uniform_noise(rng, shape, bound):
     numpy.ndarray, shape ``shape``
     """
     bound = as_nonneg(bound, "bound")
-    return np.random.default_rng(rng).uniform(-bound, bound, size=shape)
+    return as_rng(rng).uniform(-bound, bound, size=shape)
 
 
 def simulate_batch(system, controller, x0, w, eta=None):
@@ -209,7 +209,7 @@ def estimation_experiment(true_system, controller, x0, Ts, sigma_w, sigma_eta, n
     """
     n_trials = as_positive_int(n_trials, "n_trials")
     Ts = np.array(sorted(int(T) for T in Ts))
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     n, d = true_system.n, true_system.d
     errs = []
     for start in range(0, n_trials, chunk):

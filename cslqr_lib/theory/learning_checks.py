@@ -18,7 +18,7 @@ from ..model.systems import LinearSystem, sample_in_uncertainty
 from ..sls.synthesis import synthesize
 from ..theory import bounds as bd
 from ..theory import estimation as es
-from ..validation import check_type
+from ..validation import as_rng, check_type
 
 
 def _check_system(system, name="true_system"):
@@ -277,7 +277,7 @@ def safety_check(controller, true_system, prob, uncertainty, sigma_eta, n_system
     """
     _check_system(true_system)
     check_type(prob, "prob", ConstrainedLQR)
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     systems = [true_system] + [sample_in_uncertainty(prob.system, uncertainty, rng=rng)
                                for _ in range(int(n_systems))]
     peaks = np.array([es.worst_case_peaks(controller, s, prob.X, prob.U, prob.x0, prob.sigma_w,

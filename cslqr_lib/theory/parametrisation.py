@@ -18,7 +18,7 @@ from ..analysis.simulate import simulate
 from ..analysis.tube import worst_case_disturbance, worst_case_tube
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import SynthesisResult, synthesize
-from ..validation import check_type
+from ..validation import as_rng, check_type
 
 
 def _check_prob(prob):
@@ -282,7 +282,7 @@ def cost_three_ways(res, prob, sigma=0.1, T=40_000, rng=1):
     check_type(res, "res", SynthesisResult)
     K, sys_ = res.controller(), prob.system
     half = np.sqrt(3) * sigma                                   # uniform on [-h, h]: variance sigma^2
-    w = np.random.default_rng(rng).uniform(-half, half, size=(int(T), sys_.n))
+    w = as_rng(rng).uniform(-half, half, size=(int(T), sys_.n))
     traj = simulate(sys_, K, np.zeros(sys_.n), w)
     Qh, Rh = np.linalg.cholesky(prob.Q).T, np.linalg.cholesky(prob.R).T
     energy = np.sum((traj.x[1:] @ Qh.T) ** 2) + np.sum((traj.u @ Rh.T) ** 2)

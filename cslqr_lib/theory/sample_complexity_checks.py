@@ -12,7 +12,7 @@ import numpy as np
 
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import synthesize
-from ..validation import check_type
+from ..validation import as_rng, check_type
 from . import bounds as bd
 from .gap import robustness_gap
 
@@ -57,7 +57,7 @@ def small_ball_c1(thetas=(0.1, 0.5, 0.9), n_samples=400_000, shifts=None, rng=5)
     SmallBallC1
     """
     C = bd.fourth_moment_ratio("uniform")
-    x = np.random.default_rng(rng).uniform(-1, 1, int(n_samples))
+    x = as_rng(rng).uniform(-1, 1, int(n_samples))
     shifts = np.linspace(-2, 2, 81) if shifts is None else np.asarray(shifts, dtype=float)
     panels = {}
     for theta in thetas:
@@ -102,7 +102,7 @@ def small_ball_c2(n_draws=400, n_samples=400_000, dim=3, rng=8):
     -------
     SmallBallC2
     """
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     w = rng.uniform(-1, 1, size=(int(n_samples), dim))
     probs = []
     for _ in range(int(n_draws)):

@@ -20,7 +20,7 @@ from .gap import robustness_gap_details
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import synthesize
 from ..model.systems import Uncertainty, perturb
-from ..validation import check_type
+from ..validation import as_rng, check_type
 
 
 @dataclass
@@ -207,7 +207,7 @@ class Experiment:
         EpsEvaluation
         """
         unc = Uncertainty.uniform(eps)
-        rng = np.random.default_rng(rng)
+        rng = as_rng(rng)
         d, f = self.gap(unc)
         nrm = self.norms
         t41 = bd.theorem_4_1(d, unc, nrm["K_hinf"], nrm["phi_x_hinf"])

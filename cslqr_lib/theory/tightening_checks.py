@@ -17,7 +17,7 @@ from ..analysis.closed_loop import closed_loop, responses
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty, sample_in_uncertainty
 from ..sls.synthesis import SynthesisResult, smallest_tau, synthesize
-from ..validation import check_type
+from ..validation import as_rng, check_type
 from . import counterexample, erratum
 
 
@@ -46,7 +46,7 @@ def model_errors(res, n_random, rng=7):
     _check(res)
     unc, centre = res.uncertainty, res.problem.system
     errors = delta.vertex_errors(centre.n, centre.d, unc)
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     for _ in range(int(n_random)):
         s = sample_in_uncertainty(centre, unc, rng=rng)
         errors.append((s.A - centre.A, s.B - centre.B))
