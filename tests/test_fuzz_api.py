@@ -54,6 +54,7 @@ PROB = cl.ConstrainedLQR(system=DI, Q=np.eye(2), R=np.eye(1), X=cl.Polytope.box(
 PROB_ARGS = dict(system=DI, Q=np.eye(2), R=np.eye(1), X=cl.Polytope.box(2, 8.0),
                  U=cl.Polytope.box(1, 4.0), x0=np.zeros(2), sigma_w=0.1)
 TAPS = 0.3 * np.random.default_rng(0).standard_normal((3, 2, 2))
+HUGE = np.full((3, 2, 2), 1e308)                                  # finite taps whose norms overflow
 PHI_X = np.stack([np.eye(2), 0.5 * np.eye(2), 0.1 * np.eye(2)])             # (3, 2, 2)
 PHI_U = -0.2 * np.ones((3, 1, 2))                                           # (3, 1, 2)
 CTRL = cl.SLSController(PHI_X, PHI_U)                                       # n = 2, d = 1
@@ -167,12 +168,12 @@ ENTRIES = [
     ("SLSController.step", _unbound(cl.SLSController, "step", phi_x=PHI_X, phi_u=PHI_U),
      dict(x=np.ones(2)), dict(x=_vector(2))),
     ("double_integrator", cl.double_integrator, dict(dt=0.1), dict(dt=POSITIVE)),
-    ("h2_norm", cl.h2_norm, dict(taps=TAPS), dict(taps=_taps((3, 2, 2)))),
-    ("l1_norm", cl.l1_norm, dict(taps=TAPS), dict(taps=_taps((3, 2, 2)))),
+    ("h2_norm", cl.h2_norm, dict(taps=TAPS), dict(taps=_taps((3, 2, 2)) + [("overflow", HUGE)])),
+    ("l1_norm", cl.l1_norm, dict(taps=TAPS), dict(taps=_taps((3, 2, 2)) + [("overflow", HUGE)])),
     ("hinf_norm", cl.hinf_norm, dict(taps=TAPS, rtol=1e-4),
      dict(taps=_taps((3, 2, 2)), rtol=POSITIVE + [("tiny", 1e-15), ("above_one", 2.0)])),
     ("hinf_bounds", cl.hinf_bounds, dict(taps=TAPS, rtol=1e-4, n_grid=65, max_iter=60),
-     dict(taps=_taps((3, 2, 2)) + [("overflow", np.full((3, 2, 2), 1e308))],
+     dict(taps=_taps((3, 2, 2)) + [("overflow", HUGE)],
           rtol=POSITIVE + [("tiny", 1e-15), ("above_one", 2.0)],
           n_grid=_but(POSINT, "none") + [("one", 1), ("below_fft", 2)],
           max_iter=[("negative", -1), ("float", 2.5), ("str", "a"), ("huge", 10 ** 6)])),

@@ -19,6 +19,14 @@ MAX_CELLS = 2 ** 21
 MAX_GRID = 2 ** 20 + 1
 
 
+def _finite(value, taps):
+    """``value`` as a float, or the library's ValueError when it overflowed."""
+    if not np.isfinite(value):
+        raise ValueError(f"taps are too large for floating point (the norm overflows; largest "
+                         f"entry {np.abs(taps).max():.3g}); rescale them")
+    return float(value)
+
+
 def h2_norm(taps):
     """``||G||_H2 = sqrt(sum_k ||G_k||_F^2)`` (Section 1.2). Exact.
 
@@ -30,9 +38,15 @@ def h2_norm(taps):
     Returns
     -------
     float
+
+    Raises
+    ------
+    TypeError, ValueError
+        For complex, non-finite or non-numeric taps, or a norm that overflows.
     """
     taps = as_taps(taps)
-    return float(np.sqrt(np.sum(taps ** 2)))
+    with np.errstate(over="ignore"):
+        return _finite(np.sqrt(np.sum(taps ** 2)), taps)
 
 
 def l1_norm(taps):
@@ -48,9 +62,15 @@ def l1_norm(taps):
     Returns
     -------
     float
+
+    Raises
+    ------
+    TypeError, ValueError
+        For complex, non-finite or non-numeric taps, or a norm that overflows.
     """
     taps = as_taps(taps)
-    return float(np.max(np.abs(taps).sum(axis=(0, 2))))
+    with np.errstate(over="ignore"):
+        return _finite(np.max(np.abs(taps).sum(axis=(0, 2))), taps)
 
 
 def freq_response(taps, omegas):
@@ -164,10 +184,7 @@ def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
         lip = float(sum((k + 1) * np.linalg.norm(taps[k], 2) for k in range(L)))
     if lip == 0.0:
         return 0.0, 0.0, 0.0
-    if not np.isfinite(lip):
-        raise ValueError(f"taps are too large for floating point (the Lipschitz constant "
-                         f"sum_k k ||G_k||_2 overflows; largest entry {np.abs(taps).max():.3g}); "
-                         "rescale them")
+    _finite(lip, taps)                       # sum_k k ||G_k||_2 bounds every value below
     n_grid = n_grid or max(257, 16 * L + 1)
     omegas, sig = sigma_on_grid(taps, n_grid)
     radius = np.pi / (n_grid - 1) / 2
