@@ -26,7 +26,8 @@ class Trajectory:
 
 
 def _controller_step(controller, n, d):
-    """``step(x) -> u`` of ``controller`` (reset), checked against the plant's ``n`` and ``d``."""
+    """``step(x) -> u`` of ``controller`` (reset), checked against the plant's ``n`` and ``d``,
+    and whether its outputs need checking (those of a static gain do not)."""
     if callable(getattr(controller, "step", None)) and callable(getattr(controller, "reset", None)):
         dims = (getattr(controller, "n", n), getattr(controller, "d", d))
         if dims != (n, d):
@@ -34,7 +35,7 @@ def _controller_step(controller, n, d):
                              f"system has n = {n}, d = {d}; use a controller designed for this "
                              "plant")
         controller.reset()
-        return controller.step
+        return controller.step, True
     want = f"an object with reset() and step(x), or a real gain of shape ({d}, {n})"
     if callable(getattr(controller, "controller", None)):
         raise TypeError(f"controller must be {want}, got a {type(controller).__name__}; pass "
@@ -43,7 +44,7 @@ def _controller_step(controller, n, d):
         K = as_matrix(controller, "controller", (d, n))
     except TypeError:
         raise TypeError(f"controller must be {want}, got {describe(controller)}") from None
-    return lambda x: K @ x
+    return (lambda x: K @ x), False
 
 
 def _input(u, k, d):
@@ -106,15 +107,15 @@ def simulate(system, controller, x0, w, eta=None):
     w = as_matrix(w, "w", (None, n))
     T = w.shape[0]
     eta = np.zeros((T, d)) if eta is None else as_matrix(eta, "eta", (T, d))
-    step = _controller_step(controller, n, d)
+    step, check = _controller_step(controller, n, d)
     x = np.empty((T + 1, n))
     u = np.empty((T, d))
     x[0] = x0
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(T):
-            u[k] = _input(step(x[k]), k, d) + eta[k]
+            u[k] = (_input(step(x[k]), k, d) if check else step(x[k])) + eta[k]
             x[k + 1] = system.A @ x[k] + system.B @ u[k] + w[k]
-            if not (np.isfinite(x[k + 1]).all() and np.isfinite(u[k]).all()):
+            if not np.isfinite(x[k + 1]).all():         # (a non-finite u[k] makes x[k + 1] so)
                 _diverged(x, u, k)
                 break
     return Trajectory(x, u)
