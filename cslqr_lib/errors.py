@@ -9,7 +9,13 @@ solve.
 
 
 class InfeasibleError(ValueError):
-    """A synthesis problem has no solution.
+    """A synthesis problem is proven to have no solution.
+
+    Raised only with a proof, stated in :attr:`proof`: a solver's certificate of infeasibility
+    (for the program or for a relaxation of it), a linear program's bound (the smallest L1 term
+    ``>= 1``), a cover of a whole search interval by proven-empty pieces, or arithmetic on the
+    data. Where a search finds nothing but proves nothing, :class:`SearchInconclusiveError` is
+    raised instead.
 
     Parameters
     ----------
@@ -18,11 +24,14 @@ class InfeasibleError(ValueError):
     family : str
         Which constraint family could not be met, e.g. ``"L1 robustness
         (tau)"``, ``"state polytope G_x^tau"``, ``"H-infinity (gamma)"``.
+    proof : str
+        What proves it (kept as :attr:`proof`).
     """
 
-    def __init__(self, message, family="unknown"):
+    def __init__(self, message, family="unknown", proof=""):
         super().__init__(message)
         self.family = family
+        self.proof = proof
 
 
 class SolverFailedError(RuntimeError):

@@ -22,3 +22,19 @@ def plant3():
     A = np.array([[1.01, 0.1, 0.0], [0.0, 0.98, 0.1], [0.05, 0.0, 0.95]])
     B = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])
     return cl.LinearSystem(A, B)
+
+
+@pytest.fixture(autouse=True)
+def every_infeasible_error_has_its_proof(monkeypatch):
+    """InfeasibleError is a claim that needs a proof: any one created during a test without
+    ``proof`` fails that test (tests/test_infeasibility_proofs.py checks the library's sources)."""
+    init = cl.InfeasibleError.__init__
+    missing = []
+
+    def checked(self, message, family="unknown", proof=""):
+        if not proof:
+            missing.append(f"{family}: {message[:120]}")
+        init(self, message, family, proof)
+    monkeypatch.setattr(cl.InfeasibleError, "__init__", checked)
+    yield
+    assert not missing, f"InfeasibleError raised without a proof: {missing}"

@@ -216,7 +216,7 @@ def test_infeasible_redesign_keeps_the_running_controller(monkeypatch):
     def first_only(p, L, **kw):
         calls.append(1)
         if len(calls) > 1:
-            raise cl.InfeasibleError("forced", family="state/input polytope G^tau")
+            raise cl.InfeasibleError("forced", family="state/input polytope G^tau", proof="test double")
         return real(p, L, **kw)
     monkeypatch.setattr(loop_module, "synthesize", first_only)
     # evaluate=False: J* would call the patched synthesize too
@@ -260,7 +260,7 @@ def test_optimal_cost_from_the_episode_start_for_a_kept_controller(monkeypatch):
     def first_only(p, L, **kw):
         calls.append(1)
         if len(calls) > 1:
-            raise cl.InfeasibleError("forced", family="state/input polytope G^tau")
+            raise cl.InfeasibleError("forced", family="state/input polytope G^tau", proof="test double")
         return real(p, L, **kw)
 
     def j_star(p, true_system, x0, L_star):

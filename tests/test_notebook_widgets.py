@@ -227,7 +227,7 @@ def test_interactive_figure_still_draws_on_a_cleared_figure():
     def draw(fig, a):
         calls.append(a)
         if a > 2:
-            raise InfeasibleError("too large")
+            raise InfeasibleError("too large", proof="test double")
         fig.subplots().plot([0, 1], [0, a])
 
     w = InteractiveFigure(draw, {"a": slider("a", 1.0, 0.0, 3.0, 0.5)}, figsize=(3, 2))
@@ -244,7 +244,7 @@ def test_keyed_cache():
     assert c.get(make_key(0.1 + 0.2), lambda: "a") == "a"
     assert c.get(make_key(0.3), lambda: "b") == "a"     # floats rounded to 12 digits
     with pytest.raises(InfeasibleError):
-        c.get(make_key(1), lambda: (_ for _ in ()).throw(InfeasibleError("no")))
+        c.get(make_key(1), lambda: (_ for _ in ()).throw(InfeasibleError("no", proof="test double")))
     with pytest.raises(InfeasibleError):               # cached failure, not recomputed
         c.get(make_key(1), lambda: "computed")
     c.get(make_key(2), lambda: "c")                     # evicts the oldest (0.3)

@@ -137,7 +137,8 @@ def solve_checked(problem, chain=REFERENCE_CHAIN, what="the LMI reference"):
         status = problem.status
         if status == cp.INFEASIBLE:
             raise InfeasibleError(f"{what} is infeasible ({name}: {status})",
-                                  family="LMI reference")
+                                  family="LMI reference",
+                                  proof=f"a solver's certificate ({name}: {status})")
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             attempts.append(f"{name}: status {status}")
             continue

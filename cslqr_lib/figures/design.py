@@ -74,12 +74,12 @@ def excitation_at(eps, s, paper_l1=False):
     Returns
     -------
     float
-        ``-inf`` if (3.6) is infeasible even without excitation.
+        ``-inf`` if (3.6) is infeasible even without excitation, or no excitation is certified.
     """
     prob = section6.problem(section6.estimate(eps, s.seed))
     try:
         return largest_sigma_eta(prob, section6.uncertainty(eps), s.L, paper_l1).sigma_eta
-    except cl.InfeasibleError:
+    except (cl.InfeasibleError, cl.SearchInconclusiveError):
         return -math.inf
 
 
@@ -102,16 +102,16 @@ def largest_feasible_eps(s, paper_l1):
 
     Raises
     ------
-    InfeasibleError
-        If ``eps_lo`` is infeasible or ``eps_hi`` feasible.
+    ValueError
+        If ``eps_lo`` is infeasible or ``eps_hi`` feasible (a bracket that does not bracket).
     """
     lo, hi = s.eps_lo, s.eps_hi
     evals = [(lo, excitation_at(lo, s, paper_l1)), (hi, excitation_at(hi, s, paper_l1))]
     if evals[0][1] < s.sigma_eta or evals[1][1] >= s.sigma_eta:
-        raise cl.InfeasibleError(
+        raise ValueError(
             f"eps search: need feasibility at eps_lo = {lo:g} and infeasibility at "
-            f"eps_hi = {hi:g}, got sigma_eta_max = {evals[0][1]:.3g}, {evals[1][1]:.3g}",
-            family="eps search bracket")
+            f"eps_hi = {hi:g}, got sigma_eta_max = {evals[0][1]:.3g}, {evals[1][1]:.3g}; "
+            "widen the bracket (DesignSettings.eps_lo, eps_hi)")
     while hi - lo > s.eps_tol:
         mid = 0.5 * (lo + hi)
         v = excitation_at(mid, s, paper_l1)
@@ -148,6 +148,8 @@ def compute(s):
             paper[f"verdict_{bound}"] = "feasible"
         except cl.InfeasibleError as exc:
             paper[f"verdict_{bound}"] = f"infeasible: {exc.family}"
+        except cl.SearchInconclusiveError:
+            paper[f"verdict_{bound}"] = "not settled (no controller found, none excluded)"
     (eps_sound, ev_s), (eps_printed, ev_p) = sweep(
         largest_feasible_eps, [(s, False), (s, True)], desc="largest feasible eps",
         checkpoint="design")
@@ -159,7 +161,8 @@ def compute(s):
     try:                       # optimise (gamma, tau) ...
         res = cl.synthesize(prob, s.L, uncertainty=unc, sigma_eta=s.sigma_eta)
         tau_mode = "optimised"
-    except cl.InfeasibleError:  # ... the feasible tau window can be narrower than its grid
+    except (cl.InfeasibleError, cl.SearchInconclusiveError):   # ... or fix tau where the
+        # largest excitation was certified (that point proves the window is not empty)
         res = cl.synthesize(prob, s.L, uncertainty=unc, sigma_eta=s.sigma_eta,
                             tau=min(ex.tau * (1 + 1e-9), 1 - 1e-9))
         tau_mode = "fixed at the tau of largest_sigma_eta"

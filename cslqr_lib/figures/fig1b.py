@@ -71,7 +71,7 @@ def _feasible(prob, unc, L, x0):
     try:
         cl.synthesize(prob.replace(x0=x0), L, uncertainty=unc)
         return True
-    except cl.InfeasibleError:
+    except (cl.InfeasibleError, cl.SearchInconclusiveError):     # not certified from x0
         return False
 
 

@@ -98,7 +98,7 @@ def curve(eps, r_xs, s):
             r = largest_sigma_eta(section6.problem(est, r_x=r_x), unc, s.L, s.paper_l1)
             sig.append(r.sigma_eta)
             tau.append(r.tau)
-        except cl.InfeasibleError:
+        except (cl.InfeasibleError, cl.SearchInconclusiveError):   # no excitation certified
             sig.append(-math.inf)
             tau.append(math.nan)
     return np.array(sig), np.array(tau)

@@ -69,7 +69,7 @@ import warnings
 import numpy as np
 
 from ..analysis.simulate import Trajectory
-from ..errors import DataError, InfeasibleError, SolverFailedError
+from ..errors import DataError, InfeasibleError, SearchInconclusiveError, SolverFailedError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import LinearSystem, Uncertainty
 from ..sls.synthesis import synthesize
@@ -88,6 +88,7 @@ BACKOFF = (1.0, 0.5, 0.25, 0.0)
 
 #: Why a controller kept running although a design would have been feasible.
 UNCHANGED = "the estimate and the uncertainty did not change"
+PROVEN = "infeasible"        # an attempt's text starts with it when its failure is proven
 
 
 def design_at(prob, estimate, uncertainty, state, L, levels):
@@ -115,7 +116,8 @@ def design_at(prob, estimate, uncertainty, state, L, levels):
         every level fails or ``state`` lies outside ``X``.
     """
     if not prob.X.contains(state):
-        return None, None, ((float(levels[0]), f"the state {np.round(state, 4)} lies outside X"),)
+        return None, None, ((float(levels[0]),
+                             f"{PROVEN} (the state {np.round(state, 4)} lies outside X)"),)
     try:
         p = prob.replace(system=estimate, x0=state)
     except ValueError as exc:                      # e.g. an estimate that is not stabilizable
@@ -126,7 +128,7 @@ def design_at(prob, estimate, uncertainty, state, L, levels):
             return synthesize(p, L, uncertainty=uncertainty, sigma_eta=level), float(level), \
                 tuple(attempts)
         except InfeasibleError as exc:
-            attempts.append((float(level), f"infeasible ({exc.family})"))
+            attempts.append((float(level), f"{PROVEN} ({exc.family})"))
         except SolverFailedError:
             attempts.append((float(level), "no solver certified an answer"))
     return None, None, tuple(attempts)
@@ -293,11 +295,14 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
             action, reset = (DESIGNED if level == sigma_eta else LOWERED), True
             current = level == sigma_eta
         elif running is None:
-            raise InfeasibleError(
-                f"the first design at x0 = {state} on the initial estimate with the prior "
-                f"{prior} fails for every sigma_eta in {levels}: {list(attempts)}; use a smaller "
-                "prior (a better initial estimate), larger constraint sets, a smaller x0 or a "
-                "larger L", family=attempts[-1][1] if attempts else "unknown")
+            msg = (f"the first design at x0 = {state} on the initial estimate with the prior "
+                   f"{prior} fails for every sigma_eta in {levels}: {list(attempts)}; use a "
+                   "smaller prior (a better initial estimate), larger constraint sets, a smaller "
+                   "x0 or a larger L")
+            if all(text.startswith(PROVEN) for _, text in attempts):
+                raise InfeasibleError(msg, family=attempts[-1][1], proof=(
+                    "every level's synthesis raised InfeasibleError, each with its proof"))
+            raise SearchInconclusiveError(msg + " (not every failure is a proof of infeasibility)")
         else:
             action, reset = f"{KEPT}: {attempts[-1][1]}", False
             if not prob.X.contains(state):

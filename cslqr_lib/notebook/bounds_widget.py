@@ -103,11 +103,13 @@ class SuboptimalityWidget(LiveFigure):
         Raises
         ------
         InfeasibleError
-            When the setting has no feasible synthesis.
+            When the setting has no feasible synthesis (with the synthesis's proof).
+        SearchInconclusiveError
+            When the synthesis found no controller and proved nothing.
         """
         ev = self.experiment.evaluate(eps, L, 1, rng=self.seed)
         if not ev.outcomes[0].feasible:
-            raise InfeasibleError(ev.outcomes[0].reason)
+            raise ev.outcomes[0].error
         return ev
 
     def build(self, fig):

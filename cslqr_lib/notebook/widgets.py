@@ -28,7 +28,7 @@ import ipywidgets as widgets
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..errors import InfeasibleError, SolverFailedError
+from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
 from .controls import png_bytes, slider
 from .memo import KeyedCache, make_key
 
@@ -124,6 +124,8 @@ class InteractiveFigure:
             self.message = ""
         except InfeasibleError as exc:
             self.message = f"Infeasible: {exc}"
+        except SearchInconclusiveError as exc:
+            self.message = f"No controller found (infeasibility not proven): {exc}"
         except SolverFailedError as exc:
             self.message = f"Solver failed: {exc}"
         t1 = time.perf_counter()

@@ -114,16 +114,17 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
         tau_min = smallest_tau(prob, unc, L, design.paper_l1)
     eps = f"eps_A_inf = {unc.eps_A_inf:g}, eps_B_inf = {unc.eps_B_inf:g}"
     longer = _longer_fir_hint(design, tau_min)
+    lp = f"the linear program smallest_tau: the smallest L1 term is {tau_min:.6g} at L = {L}"
     if tau_min >= 1:
         return InfeasibleError(
             f"L1 robustness (tau): the smallest achievable L1 term of (3.6) is {tau_min:.4f} >= 1 "
             f"at {eps}, L = {L}; no tau < 1 works whatever the constraints. Reduce the model "
-            f"error (eps){longer}", family="L1 robustness (tau)")
+            f"error (eps){longer}", family="L1 robustness (tau)", proof=lp)
     if tau is not None and tau < tau_min:
         return InfeasibleError(
             f"L1 robustness (tau): tau = {tau:g} is below the smallest achievable L1 term "
             f"{tau_min:.4f} at {eps}; use tau > {tau_min:.4f} or let synthesize optimise tau",
-            family="L1 robustness (tau)")
+            family="L1 robustness (tau)", proof=lp)
     if tau is not None:
         what, proof = f"tau = {tau:g}", "a solver's certificate of infeasibility"
     else:
@@ -132,11 +133,13 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
                  "empty by a solver's certificate for its relaxation (L1 level at its right end, "
                  "tightening at its left end)")
     margin = f"up to the solver margin of {MARGIN:g} relative"
+    proof = f"{proof}, {margin}"
     if gamma is not None:
         return InfeasibleError(
             f"H-infinity (gamma) with polytopes: no FIR response meets gamma = {gamma:g} together "
-            f"with the tightened constraints G^tau at {what} (proof: {proof}, {margin}); raise "
-            "gamma or let synthesize optimise it", family="H-infinity (gamma) / polytope G^tau")
+            f"with the tightened constraints G^tau at {what} (proof: {proof}); raise "
+            "gamma or let synthesize optimise it", family="H-infinity (gamma) / polytope G^tau",
+            proof=proof)
     nominal = _nominal_rows(design)
     if nominal:
         return InfeasibleError(
@@ -144,16 +147,16 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
             f"estimate, FIR length L = {L}, sigma_w = {design.sigma_w:g}) the {nominal} cannot be "
             f"met from x0 = {np.array2string(prob.x0, precision=4)}, so no eps > 0 can be; "
             "enlarge X or U, reduce sigma_w, sigma_eta or ||x0||, or increase L",
-            family=f"state/input polytope G_x, G_u (nominal): {nominal}")
+            family=f"state/input polytope G_x, G_u (nominal): {nominal}", proof=proof)
     rows = _robust_rows(design, tau if tau is not None else tau_min,
                         tau if tau is not None else 1.0, gamma)
     return InfeasibleError(
         f"state/input polytope G^tau: the nominal problem is feasible, but the tightening "
         f"tau/(1-tau) max(sigma_w, ||x0||_inf) leaves no feasible response at {what}: the "
         f"{rows} bind ({eps}, sigma_w = {design.sigma_w:g}, x0 = "
-        f"{np.array2string(prob.x0, precision=4)}; proof: {proof}, {margin}); reduce eps, "
+        f"{np.array2string(prob.x0, precision=4)}; proof: {proof}); reduce eps, "
         f"sigma_eta or ||x0||, or enlarge {_which_set(rows)}{longer}",
-        family=f"state/input polytope G^tau: {rows}")
+        family=f"state/input polytope G^tau: {rows}", proof=proof)
 
 
 def inconclusive(design, tau_min, window, tried, failures):

@@ -41,7 +41,7 @@ class ProvenInfeasible(InfeasibleError):
     """
 
     def __init__(self, message, family="proven infeasible (solver)"):
-        super().__init__(message, family)
+        super().__init__(message, family, proof=f"a solver's certificate ({message})")
 
 
 def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=None):
@@ -70,8 +70,8 @@ def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=N
     Raises
     ------
     ProvenInfeasible
-        A solver proved infeasibility (``infeasible``; ``infeasible_inaccurate`` only from the
-        last solver of the chain).
+        A solver proved infeasibility (status ``infeasible``). ``infeasible_inaccurate`` is no
+        proof: it counts as a failure and the next solver is tried.
     SolverFailedError
         No solver produced an accepted answer.
     """
@@ -87,7 +87,7 @@ def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=N
             tried.append(f"{name}: {str(exc).splitlines()[0]}")
             continue
         status = problem.status
-        if status == cp.INFEASIBLE or (status == cp.INFEASIBLE_INACCURATE and i == len(chain) - 1):
+        if status == cp.INFEASIBLE:        # a certificate the solver checked to its tolerances
             raise ProvenInfeasible(f"{name}: {status}")
         if status not in good:
             tried.append(f"{name}: status {status}")

@@ -150,7 +150,8 @@ class Design:
             raise InfeasibleError(
                 f"input polytope: sigma_eta = {sigma_eta:g} uses all of the input budget "
                 f"(b_u[{j}] - sigma_eta ||F_u[{j}]||_1 = {self.b_u[j]:.3g} <= 0); reduce sigma_eta",
-                family="input polytope G_u (excitation)")
+                family="input polytope G_u (excitation)",
+                proof="arithmetic: the tightened input bound is not positive")
         self.m0 = max(self.sigma_w, float(np.max(np.abs(prob.x0))))
         robust = unc is not None
         self.structure = Structure(prob.n, prob.d, L, prob.X.n_rows, prob.U.n_rows,
@@ -318,12 +319,12 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
     if uncertainty is None:
         try:
             pt = design.solve(design.numbers())
-        except ProvenInfeasible:
+        except ProvenInfeasible as exc:
             raise InfeasibleError(
                 f"Proposition 2.1 (nominal, FIR length L = {L}) is infeasible: the state/input "
                 f"polytopes cannot be met for every disturbance |w|_inf <= {design.sigma_w:g} "
                 f"from x0 = {prob.x0}; enlarge X or U, reduce sigma_w or ||x0||, or increase L",
-                family="state/input polytope G_x, G_u") from None
+                family="state/input polytope G_x, G_u", proof=exc.proof) from None
         return design.result(pt, 0.0, 0.0, pt.n_solves)
     if tau is not None:
         try:
@@ -394,7 +395,8 @@ def _optimise_tau(design, gamma):
     try:
         pt = design.solve(design.numbers(t_best, gamma), rtol=FINAL_RTOL)
         count[0] += pt.n_solves
-    except SolverFailedError as exc:         # keep the search's certified point at t_best
+    except (SolverFailedError, ProvenInfeasible) as exc:   # keep the search's certified point:
+        # t_best is feasible (that point proves it), so a "proof" otherwise is the solver's slip
         count[0] += len(design.chain or SOLVER_CHAIN)
         failures[t_best] = exc
         pt = points[t_best]

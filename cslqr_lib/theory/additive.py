@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validation import as_nonneg, check_type
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, SearchInconclusiveError
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import smallest_tau, synthesize
 from ..model.systems import Uncertainty
@@ -88,7 +88,8 @@ def synthesize_additive(prob, L, uncertainty, gamma=None, solver=None):
     sigma_t = additive_sigma_w(prob, uncertainty)
     if not math.isfinite(sigma_t):
         raise InfeasibleError("additive reduction (B.1): the constraint set is unbounded, so "
-                              "eps_inf r is infinite; bound X and U", family="additive polytope G^eps")
+                              "eps_inf r is infinite; bound X and U", family="additive polytope G^eps",
+                              proof="arithmetic: the enlarged sigma_w is infinite")
     unc2 = Uncertainty(uncertainty.eps_A_2, uncertainty.eps_B_2, 0.0, 0.0)
     try:
         res = synthesize(prob.replace(sigma_w=sigma_t), L, uncertainty=unc2, gamma=gamma,
@@ -99,7 +100,8 @@ def synthesize_additive(prob, L, uncertainty, gamma=None, solver=None):
             f"sigma_w enlarged to sigma_w + eps_A_inf r_x + eps_B_inf r_u = {prob.sigma_w:g} + "
             f"{uncertainty.eps_A_inf:g}*{r_x:g} + {uncertainty.eps_B_inf:g}*{r_u:g} = {sigma_t:.4g}"
             + (f" and gamma = {gamma:g}" if gamma is not None else "")
-            + "; shrink the constraint sets or the model error", family="additive polytope G^eps") from exc
+            + "; shrink the constraint sets or the model error", family="additive polytope G^eps",
+            proof=exc.proof) from exc
     res.info["additive"] = dict(sigma_w_tilde=sigma_t, r_x=r_x, r_u=r_u)
     return res
 
@@ -211,7 +213,7 @@ def compare_reductions(prob, L, uncertainty):
     try:
         sls = synthesize(prob, L, uncertainty=uncertainty)
         sls_bound, tau, src = sls.bound, sls.tau, "tau_hat"
-    except InfeasibleError:
+    except (InfeasibleError, SearchInconclusiveError):        # no certified SLS controller
         sls_bound, tau, src = math.inf, min(smallest_tau(prob, uncertainty, L), 1.0), "tau_min"
     try:
         add_bound = synthesize_additive(prob, L, uncertainty).bound

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, SearchInconclusiveError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from ..sls import constraints as cons
@@ -39,7 +39,7 @@ from ..sls.diagnose import smallest_tau
 from ..sls.program import S_MAX, get_program
 from ..sls.search import minimise_over_tau
 from ..sls.solver import ProvenInfeasible
-from ..sls.synthesis import Design
+from ..sls.synthesis import Design, synthesize
 from ..validation import as_positive_int, as_unit_interval, check_type
 
 GAMMA_MAX = 1 - 1 / S_MAX      # the same ceiling on gamma as the synthesis (s <= S_MAX)
@@ -216,16 +216,31 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
             raise InfeasibleError(
                 f"L1 robustness (tau): the smallest achievable L1 term is {tau_min:.3f} >= 1 at "
                 f"eps_A_inf = {uncertainty.eps_A_inf:g}, eps_B_inf = {uncertainty.eps_B_inf:g}; "
-                "reduce eps", family="L1 robustness (tau)")
+                "reduce eps", family="L1 robustness (tau)",
+                proof=f"the linear program smallest_tau = {tau_min:.6g}")
         _, evals = minimise_over_tau(evaluate, tau_min, ftol=1e-5)
     if best[0] is None or best[0][0] < 0:
-        raise InfeasibleError(
-            f"state/input polytope G^tau: (3.6) is infeasible at x0 = 0 even with sigma_eta = 0 "
-            f"(sigma_w = {prob.sigma_w:g}, eps_A_inf = {uncertainty.eps_A_inf:g}, L = {L}); "
-            "enlarge X or U, or reduce eps", family="state/input polytope G^tau")
+        _no_excitation(prob, uncertainty, L, tau, paper_l1)
     sig, tau_used, gamma, phi_x, phi_u, V = best[0]
     tried = sorted((t, (1 / v - prob.sigma_w) / beta if math.isfinite(v) and v > 0 else -math.inf)
                    for t, (v, _) in evals.items())
     return ExcitationResult(sigma_eta=sig, tau=tau_used, sigma_w_eff=prob.sigma_w + beta * sig,
                             gamma=gamma, phi_x=phi_x, phi_u=phi_u, V=V, n_solves=count[0],
                             tau_evaluations=tried)
+
+
+def _no_excitation(prob, uncertainty, L, tau, paper_l1):
+    """Raise the error of a largest-excitation search that found no ``sigma_eta >= 0``: the
+    synthesis at ``sigma_eta = 0`` decides, so that infeasibility is claimed only with its proof
+    (:func:`cslqr_lib.synthesize`); if that synthesis succeeds, the search missed it and says so.
+    """
+    try:
+        synthesize(prob, L, uncertainty=uncertainty, tau=tau, paper_l1=paper_l1)
+    except InfeasibleError as exc:
+        raise InfeasibleError(
+            f"state/input polytope G^tau: (3.6) is infeasible at x0 = 0 even with sigma_eta = 0 "
+            f"(sigma_w = {prob.sigma_w:g}, eps_A_inf = {uncertainty.eps_A_inf:g}, L = {L}): "
+            f"{exc}", family=exc.family, proof=exc.proof) from None
+    raise SearchInconclusiveError(
+        f"largest_sigma_eta: (3.6) is feasible at sigma_eta = 0 (L = {L}), but no tau of the "
+        "search supported an excitation; pass tau= explicitly")

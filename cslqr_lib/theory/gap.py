@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sls import constraints as cons
-from ..errors import InfeasibleError
+from ..errors import SolverFailedError
 from ..sls.norms import hinf_norm, stack_taps
 from ..model.problem import ConstrainedLQR
 from ..sls.solver import ProvenInfeasible
@@ -132,8 +132,8 @@ def robustness_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_sta
     # (4.2) is a restriction of Prop 2.1, so J_c >= J*; clip solver-level noise only.
     gap = (pt.cost - star.cost) / star.cost
     if gap < -1e-5:
-        raise InfeasibleError(f"(4.2) returned a cost below J* by {-gap:.2e}: solver inaccuracy",
-                              family="solver")
+        raise SolverFailedError(f"(4.2) returned a cost below J* by {-gap:.2e}, impossible for a "
+                                "restriction of Proposition 2.1: the solver is inaccurate")
     details.M = max(gap, 0.0)
     return details
 

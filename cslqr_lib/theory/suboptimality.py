@@ -15,7 +15,7 @@ import numpy as np
 
 from . import suboptimality_bounds as bd
 from ..analysis.closed_loop import lqr_cost, true_cost
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, SearchInconclusiveError
 from .gap import robustness_gap_details
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import synthesize
@@ -45,6 +45,8 @@ class EstimateOutcome:
         Theorem A.5 ``Bound`` by variant (name -> Bound: sound/printed, length tests).
     constants : DecayConstants or None
         Lemma A.4's constants.
+    error : Exception or None
+        The synthesis's ``InfeasibleError`` (with its proof) or ``SearchInconclusiveError``.
     """
 
     feasible: bool
@@ -55,6 +57,7 @@ class EstimateOutcome:
     bound: float = math.inf           # J_hat/(1 - gamma) of the synthesis (3.1 bound on J)
     thm_a5: dict = field(default_factory=dict)   # name -> Bound (sound/printed, length tests)
     constants: object = None
+    error: Exception = None
 
 
 @dataclass
@@ -172,8 +175,8 @@ class Experiment:
         d, f = self.gap(unc)
         try:
             res = synthesize(tp.replace(system=estimate), L, uncertainty=unc, paper_l1=self.paper_l1)
-        except InfeasibleError as exc:
-            return EstimateOutcome(False, str(exc))
+        except (InfeasibleError, SearchInconclusiveError) as exc:     # no certified controller
+            return EstimateOutcome(False, str(exc), error=exc)
         J = true_cost(res, true, tp.Q, tp.R)
         out = EstimateOutcome(True, "", J, (J - d.J_star) / d.J_star,
                               (J - self.J_lqr) / self.J_lqr, res.bound)

@@ -56,7 +56,7 @@ import cvxpy as cp
 import numpy as np
 
 from ..validation import as_positive_int, as_vector, check_type
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, SearchInconclusiveError
 from ..sls import rows, solver
 from ..model.problem import ConstrainedLQR, sqrt_psd
 from ..model.systems import Uncertainty
@@ -247,13 +247,22 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
     Raises
     ------
     InfeasibleError
-        When no design with ``x_H`` in the terminal box exists for this tube.
+        When ``terminal_radius < sigma_w`` (no design can end in the terminal box).
+    SearchInconclusiveError
+        When the tube iteration found no certified design (nothing is proven then).
     """
     check_type(prob, "prob", ConstrainedLQR)
     check_type(uncertainty, "uncertainty", Uncertainty)
     H = as_positive_int(H, "H")
     if terminal_radius is None or not terminal_radius > 0:
         raise ValueError(f"terminal_radius must be a positive number, got {terminal_radius!r}")
+    if terminal_radius < prob.sigma_w:
+        raise InfeasibleError(
+            f"warm start (horizon H = {H}): terminal_radius = {terminal_radius:g} is below "
+            f"sigma_w = {prob.sigma_w:g}, but x_H = w_(H-1) + ... reaches sigma_w in some "
+            "coordinate for some disturbance; raise the terminal radius",
+            family="warm start (finite-horizon robust constraints)",
+            proof="arithmetic: Phi_x(1) = I, so the worst |x_H|_inf is at least sigma_w")
     n, d = prob.n, prob.d
     A, B, x0 = prob.system.A, prob.system.B, as_vector(prob.x0, "x0", n)
     eA, eB = uncertainty.eps_A_inf, uncertainty.eps_B_inf
@@ -295,11 +304,11 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
             if np.max(np.abs(beta - new) / beta) < tol:
                 break
         beta = new
-    if best is None:
-        raise InfeasibleError(
+    if best is None:                     # a heuristic's failure: no design found, none excluded
+        raise SearchInconclusiveError(
             f"warm start (horizon H = {H}) from x0 = {x0}: {reason} after {it} tube iterations "
-            f"(eps_inf = {eA:g}, {eB:g}); reduce ||x0|| or eps, raise H or the terminal radius",
-            family="warm start (finite-horizon robust constraints)")
+            f"(eps_inf = {eA:g}, {eB:g}); no certified design was found (the tube iteration is "
+            "not a proof that none exists); reduce ||x0|| or eps, raise H or the terminal radius")
     return best
 
 
