@@ -9,12 +9,12 @@ from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from ..validation import MAX_FIR_LENGTH, as_bool, as_positive_int, check_type
-from . import rows, solver
+from . import loop, rows, solver
 from .constraints import l1_robustness
 from .program import MARGIN, fir_state_responses
 from .solver import ProvenInfeasible
 
-FREE = 1e4           # a family is "removed" by right-hand sides this many times larger
+LOOSER = 10.0        # the other family's right-hand sides this many times larger (messages)
 
 _PROGRAMS = {}
 
@@ -85,8 +85,8 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
     intervals cover ``[tau_min, 1]`` and are all proven empty. The message checks the nominal
     problem first (no model error: if it is infeasible too, the constraint sets themselves are
     the cause), names the rows that bind (state, input or both: the relaxation with the other
-    family removed is still infeasible, or neither alone is), and suggests a longer FIR where the
-    smallest L1 term falls with ``L``.
+    family loosened tenfold is still infeasible, or neither alone is), and suggests a longer
+    FIR where the smallest L1 term falls with ``L``.
 
     Parameters
     ----------
@@ -211,14 +211,14 @@ def _robust_rows(design, a, b, gamma):
 
 def _rows_that_bind(design, numbers):
     """``"state rows"`` or ``"input rows"`` when the program at ``numbers`` stays infeasible with
-    the *other* family removed (its right-hand sides made :data:`FREE` times larger), else
-    ``"state and input rows"`` (neither alone is proven infeasible)."""
+    the *other* family loosened (its right-hand sides :data:`LOOSER` times larger), else
+    ``"state and input rows"``. For the message only: one solver, no retries (a failure there
+    just leaves the answer at "both")."""
     alone = []
     for name, other in (("state rows", "b_u"), ("input rows", "b_x")):
-        b = getattr(numbers, other)
-        free = dataclasses.replace(numbers, **{other: FREE * np.maximum(np.abs(b), 1.0)})
+        looser = dataclasses.replace(numbers, **{other: LOOSER * getattr(numbers, other)})
         try:
-            design.solve(free, rtol=1e-2)
+            loop.solve(design.program, looser, rtol=1e-2, chain=solver.SOLVER_CHAIN[:1])
         except ProvenInfeasible:
             alone.append(name)
         except SolverFailedError:
