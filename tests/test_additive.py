@@ -29,12 +29,13 @@ def test_additive_sigma_w(est_unc):
 
 
 def test_synthesis_is_b1(est_unc):
+    from cslqr_lib.sls.loop import FEAS_TOL, V_TOL
     est, unc = est_unc
     p = _prob(est, 8.0, [2.0, 0.0])
     res = ad.synthesize_additive(p, 15, unc)
     s = res.info["additive"]["sigma_w_tilde"]
     assert s == pytest.approx(0.34) and res.sigma_w_eff == pytest.approx(s)
-    assert np.abs(res.V).max() < 1e-7 and res.tau == 0.0
+    assert np.abs(res.V).max() <= V_TOL + FEAS_TOL and res.tau == 0.0   # V = 0, as the engine checks it
     # Proposition 2.1's polytopes with sigma_w~ hold (G^eps of (B.1)) ...
     gx = cl.worst_case_values(p.X.F, res.phi_x, p.x0, s, start_k=1)
     gu = cl.worst_case_values(p.U.F, res.phi_u, p.x0, s, start_k=0)

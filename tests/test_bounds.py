@@ -36,11 +36,15 @@ def robust(true_prob):
 # ----------------------------------------------------------------- true cost (closed_loop.py)
 def test_true_cost_of_exact_fir_equals_its_h2_norm(true_prob, star):
     # A nominal FIR response (V = 0) is realised exactly on its own system.
+    from cslqr_lib.sls.loop import FEAS_TOL, V_TOL
     assert clp.true_cost(star, true_prob.system, Q, R) == pytest.approx(star.cost, rel=1e-9)
     phi_x, phi_u = clp.responses(star, true_prob.system, 40)
     np.testing.assert_allclose(phi_x[:30], star.phi_x, atol=1e-10)
     np.testing.assert_allclose(phi_u[:30], star.phi_u, atol=1e-10)
-    assert np.abs(phi_x[30:]).max() < 1e-10
+    # V = A Phi_x(L) + B Phi_u(L) is zero to the engine's check (not to the solver's last digit);
+    # beyond L the closed loop is Phi (I - z^-L V)^-1, i.e. Phi(L + t) = Phi(t) V for t <= L.
+    assert np.abs(star.V).max() <= V_TOL + FEAS_TOL
+    np.testing.assert_allclose(phi_x[30:], star.phi_x[:10] @ star.V, atol=1e-12)
 
 
 def test_lyapunov_and_impulse_costs_agree(true_prob, robust):

@@ -5,6 +5,7 @@ import pytest
 
 import cslqr_lib as cl
 from cslqr_lib.analysis import bruteforce, closed_loop, tube
+from cslqr_lib.sls.loop import FEAS_TOL, V_TOL
 
 
 @pytest.fixture(scope="module")
@@ -32,9 +33,19 @@ def test_exact_worst_case_on_the_design_model_is_the_tube(di_prob):
     ex = bruteforce.exact_worst_case(prob.system, res.controller(), prob.x0, prob.sigma_w,
                                      prob.X.F, T=40)
     tb = tube.worst_case_tube(res.phi_x, prob.x0, prob.sigma_w, F=prob.X.F, horizon=40)
-    assert np.allclose(ex.upper, tb.upper, atol=1e-9) and np.allclose(ex.lower, tb.lower, atol=1e-9)
+    # "V = 0" holds to the engine's check (V_TOL), not to the solver's last digit: beyond L the
+    # closed loop is Phi (I - z^-L V)^-1, so Phi(L + t) = Phi(t) V, and the exact worst case may
+    # exceed the tube by at most what those taps add (dev, of the size of V).
+    assert np.abs(res.V).max() <= V_TOL + FEAS_TOL
+    px, _ = closed_loop.responses(res.controller(), prob.system, 41)
+    np.testing.assert_allclose(px[:12], res.phi_x, atol=1e-12)
+    np.testing.assert_allclose(px[12:24], res.phi_x @ res.V, atol=1e-12)
+    Ft = np.einsum("jn,tnm->tjm", prob.X.F, px[12:])
+    dev = prob.sigma_w * np.abs(Ft).sum(axis=(0, 2)).max() + np.abs(Ft @ prob.x0).max()
+    assert np.allclose(ex.upper, tb.upper, atol=1e-9 + dev)
+    assert np.allclose(ex.lower, tb.lower, atol=1e-9 + dev)
     assert np.all(ex.sup >= tb.upper.max(axis=0) - 1e-12)
-    assert np.all(ex.sup <= tb.upper.max(axis=0) + 1e-6)         # tail bound is small
+    assert np.all(ex.sup <= tb.upper.max(axis=0) + 1e-6 + dev)   # tail bound is small
     assert ex.stable
 
 

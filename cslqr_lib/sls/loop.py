@@ -29,6 +29,7 @@ from .norms import hinf_bounds, stack_taps
 from .program import MARGIN
 
 FEAS_TOL = 1e-8          # normalised violation accepted by the numpy re-check
+V_TOL = 1e-6             # an exact FIR structure (tail V = 0 imposed): largest |V| entry accepted
 CERT_RTOL = 1e-5         # relative width of the certified H-infinity bracket of a final point
 LEVEL_MARGIN = 3 * CERT_RTOL   # a fixed level is handed to the solver this much lower
 
@@ -99,7 +100,7 @@ def numpy_check(prog, numbers):
             v.append(constraints.l1_robustness(phi_x, phi_u, V if st.tail else None, eAi, eBi,
                                                st.paper_l1) - numbers.tau)
         if not st.tail:
-            v.append(float(np.abs(V).max()) - 1e-6)
+            v.append(float(np.abs(V).max()) - V_TOL)
         return max(v)
     return worst
 
