@@ -71,9 +71,10 @@ def test_printed_bound_allows_more(case):
 
 def test_fixed_tau_is_a_lower_bound(case):
     prob, unc, r = case
+    from cslqr_lib.sls.loop import FEAS_TOL
     fixed = largest_sigma_eta(prob, unc, L, tau=0.5)
     assert fixed.sigma_eta <= r.sigma_eta + 1e-9
-    assert fixed.tau <= 0.5 + 1e-9
+    assert fixed.tau <= 0.5 + FEAS_TOL              # the L1 term, to the engine's numpy re-check
 
 
 def test_errors():

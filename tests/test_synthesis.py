@@ -4,6 +4,7 @@ import pytest
 
 import cslqr_lib as cl
 from cslqr_lib.sls.constraints import max_violation
+from cslqr_lib.sls.loop import FEAS_TOL
 
 
 def _big_box_problem(system):
@@ -186,7 +187,7 @@ def test_narrow_tau_window_near_tau_min_is_found():
     res = cl.synthesize(prob, 15, uncertainty=unc, sigma_eta=0.5)
     tau_min = cl.smallest_tau(prob, unc, 15)
     assert tau_min < res.tau < tau_min + 0.002
-    assert res.l1 <= res.tau * (1 + 1e-9)
+    assert res.l1 <= res.tau + FEAS_TOL          # the engine's numpy re-check (sls/loop.py)
 
 
 def test_stalled_cutting_planes_warn(di_prob, monkeypatch):

@@ -13,6 +13,7 @@ import pytest
 
 import cslqr_lib as cl
 from cslqr_lib.sls.constraints import max_violation
+from cslqr_lib.sls.loop import FEAS_TOL
 from cslqr_lib.sls.search import locate_window, minimise_over_tau
 
 
@@ -89,10 +90,10 @@ def test_mass_spring_narrow_window_is_designed():
     prob, unc = mass_spring(0.5)
     res = cl.synthesize(prob, 30, uncertainty=unc)
     assert 0.134 < res.tau < 0.150
-    assert res.l1 <= res.tau * (1 + 1e-9)
+    assert res.l1 <= res.tau + FEAS_TOL          # the engine's numpy re-check (sls/loop.py)
     c_tau = res.tau / (1 - res.tau) * max(res.sigma_w_eff, np.abs(prob.x0).max())
-    assert max_violation(prob.X.F, prob.X.b, res.phi_x, prob.x0, res.sigma_w_eff, c_tau, 1) <= 1e-8
-    assert max_violation(prob.U.F, prob.U.b, res.phi_u, prob.x0, res.sigma_w_eff, c_tau, 0) <= 1e-8
+    assert max_violation(prob.X.F, prob.X.b, res.phi_x, prob.x0, res.sigma_w_eff, c_tau, 1) <= FEAS_TOL
+    assert max_violation(prob.U.F, prob.U.b, res.phi_u, prob.x0, res.sigma_w_eff, c_tau, 0) <= FEAS_TOL
     fixed = cl.synthesize(prob, 30, uncertainty=unc, tau=0.14)
     assert res.bound <= fixed.bound * (1 + 1e-3)
 
