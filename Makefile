@@ -33,10 +33,15 @@ book: venv
 app: venv
 	$(VENV)/bin/voila --no-browser --Voila.ip=127.0.0.1 --show_tracebacks=True --VoilaExecutor.timeout=600 notebooks/
 
-# Fast mode (CSLQR_FAST=1) shrinks trial counts and sweep grids; same code paths.
+# Fast mode (CSLQR_FAST=1) shrinks trial counts and sweep grids; same code paths. Both steps run
+# on every core (pytest-xdist). The notebooks run once, under nbmake, in a copy (--overwrite keeps
+# their outputs there); the book test renders those outputs instead of executing them again.
+NB_RUN := test-artifacts/notebooks
+XDIST  ?= -n 2
 test: venv
-	CSLQR_FAST=1 MPLBACKEND=Agg $(PY) -m pytest -q tests
-	CSLQR_FAST=1 MPLBACKEND=Agg $(PY) -m pytest -q --nbmake --nbmake-timeout=300 notebooks
+	rm -rf $(NB_RUN) && mkdir -p $(NB_RUN) && cp notebooks/*.ipynb $(NB_RUN)/
+	CSLQR_FAST=1 MPLBACKEND=Agg $(PY) -m pytest -q $(XDIST) --nbmake --nbmake-timeout=300 --overwrite $(NB_RUN)
+	CSLQR_FAST=1 MPLBACKEND=Agg CSLQR_NOTEBOOKS_EXECUTED=$(NB_RUN) $(PY) -m pytest -q $(XDIST) --dist loadfile --no-loadscope-reorder tests
 
 # Widget notebooks driven in JupyterLab + headless Chromium (apt-get install chromium); tests/browser/README.md
 test-browser: venv

@@ -2,7 +2,7 @@
 on true systems of its uncertainty set with the exact infinite-horizon worst case over every
 admissible disturbance (and excitation), and a simulation under the disturbance that attains it.
 
-The settings are :mod:`cslqr_lib.analysis.safety_grid`'s: five plants (the double integrator of
+The settings are ``safety_grid.py``'s (beside this script): five plants (the double integrator of
 Section 6, the tests' 3-state plant, random 3x1, 4x2 and 4x4 plants), eps in 0.002, 0.005, 0.01,
 five constraint cases (wide boxes from rest and from two displaced ``x0``, a tight state box from
 rest and displaced), robust (3.6) and learning (``sigma_eta = 0.1``) controllers: 150 settings,
@@ -32,8 +32,10 @@ import time
 from pathlib import Path
 
 from cslqr_lib.__main__ import UsageError, dask_backend
-from cslqr_lib.analysis import safety, safety_grid
-from cslqr_lib.analysis.safety_report import summarise
+from cslqr_lib.analysis import safety
+
+import safety_grid                      # benchmarks/: this script's grid and report
+from safety_report import summarise
 from cslqr_lib.runtime.sweep import ignore_checkpoints, shutdown_workers
 
 PAPER_MINIMUM = 10000

@@ -4,14 +4,14 @@ Recht, "Safely Learning to Control the Constrained Linear Quadratic Regulator"
 from .sls.constraints import l1_robustness, worst_case_values
 from .sls.controller import SLSController
 from .errors import DataError, InfeasibleError, SearchInconclusiveError, SolverFailedError
-from .theory.gap import GapDetails, robustness_gap, robustness_gap_details
+from .sls.doubly_robust import GapDetails, robustness_gap, robustness_gap_details
 from .sls.norms import h2_norm, hinf_bounds, hinf_norm, l1_norm
 from .model.polytope import Polytope
 from .model.problem import ConstrainedLQR
 from .analysis.simulate import Trajectory, simulate
 from .learning.bootstrap import bootstrap_uncertainty
 from .learning.history import LearningHistory
-from .learning.loop import safe_learning_loop
+from .learning.safe_loop import safe_learning_loop
 from .learning.least_squares import least_squares
 from .sls.synthesis import SynthesisResult, smallest_tau, synthesize
 from .model.section6 import double_integrator

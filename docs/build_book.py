@@ -35,11 +35,12 @@ MANAGED = {"api", "_static_book"}  # written by the cslqr_book extension itself
 SKIP = {"_ext", "__pycache__", ".ipynb_checkpoints"}
 
 
-def _wanted():
-    """{staged relative path: repository file} for every file the book is made of."""
+def _wanted(executed=None):
+    """{staged relative path: repository file} for every file the book is made of (the notebooks
+    from ``executed`` instead of ``notebooks/`` when given)."""
     files = {}
     for name, target in SOURCES.items():
-        real = REPO / target
+        real = executed if (name == "notebooks" and executed) else REPO / target
         if real.is_file():
             files[Path(name)] = real
         elif real.is_dir():
@@ -52,11 +53,11 @@ def _wanted():
     return files
 
 
-def stage(src):
+def stage(src, executed=None):
     """Copy the book's sources into ``src`` (copies, not links: MyST resolves links on real
     paths). Only files whose size or time changed are copied, with their times, so Sphinx
     re-reads only what changed; staged files whose source is gone are removed."""
-    wanted = _wanted()
+    wanted = _wanted(executed)
     for rel, real in wanted.items():
         dst = src / rel
         st = real.stat()
@@ -82,6 +83,27 @@ def prune_caches(keep):
             shutil.rmtree(old)
 
 
+def check_executed(folder):
+    """``folder`` if it holds every notebook of ``notebooks/``, executed, with the same code cells
+    (so a stale or partial copy cannot stand in for the notebooks); otherwise exit with why."""
+    import json
+
+    for nb in sorted((REPO / "notebooks").glob("*.ipynb")):
+        copy = folder / nb.name
+        if not copy.is_file():
+            raise SystemExit(f"build_book: --executed {folder} has no {nb.name}")
+        ours, theirs = (json.loads(p.read_text(encoding="utf-8")) for p in (nb, copy))
+
+        def code(book):
+            return ["".join(c["source"]) for c in book["cells"] if c["cell_type"] == "code"]
+        if code(ours) != code(theirs):
+            raise SystemExit(f"build_book: {copy} is not an executed copy of {nb} (its code "
+                             "differs); execute the current notebooks again")
+        if not any(c.get("outputs") for c in theirs["cells"] if c["cell_type"] == "code"):
+            raise SystemExit(f"build_book: {copy} has no outputs; execute it first")
+    return folder
+
+
 # Every kernel ipykernel 7 starts over TCP prints this once; it says nothing about the book.
 KERNEL_NOISE = "Kernel is running over TCP without encryption"
 
@@ -103,12 +125,18 @@ def main(argv=None):
                         help="Sphinx parallel jobs (notebooks execute in parallel; default 1)")
     parser.add_argument("-q", "--quiet", action="store_true",
                         help="only warnings and the result (Sphinx -q)")
+    parser.add_argument("--executed", type=Path, default=None,
+                        help="a folder of the notebooks already executed (e.g. by nbmake "
+                             "--overwrite, as make test does): rendered as they are, not run again")
     args = parser.parse_args(argv)
     out = args.out.resolve()
     src = out.parent / f"{out.name}_src"
     doctrees = out.parent / f".{out.name}.doctrees-{scale()}"
-    stage(src)
-    prune_caches(f".jupyter_cache-{scale()}-{book_key()}")
+    executed = None if args.executed is None else check_executed(args.executed.resolve())
+    stage(src, executed)
+    if executed is None:
+        prune_caches(f".jupyter_cache-{scale()}-{book_key()}")
+    os.environ["CSLQR_BOOK_EXECUTED"] = "1" if executed else ""   # read by conf.py
     cmd = [sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going",
            "-j", str(args.jobs), "-c", str(DOCS), "-d", str(doctrees), str(src), str(out)]
     if args.quiet:

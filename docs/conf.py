@@ -41,7 +41,8 @@ suppress_warnings = []
 myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_dmath_double_inline = True     # $$...$$ inside a paragraph, as Jupyter renders it
 myst_heading_anchors = 4            # [text](../docs/errata.md#errata) resolves as on a code host
-nb_execution_mode = "cache"
+# build_book.py --executed (make test: nbmake ran the notebooks already) renders them as they are.
+nb_execution_mode = "off" if os.environ.get("CSLQR_BOOK_EXECUTED") == "1" else "cache"
 nb_execution_cache_path = str(REPO / "_build" / f".jupyter_cache-{scale()}-{book_key()}")
 nb_execution_timeout = 300 if scale() == "fast" else 1800   # per cell; nbmake uses 300 s too
 nb_execution_raise_on_error = False  # a failing cell is a warning: -W fails the build at the

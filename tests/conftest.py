@@ -38,3 +38,19 @@ def every_infeasible_error_has_its_proof(monkeypatch):
     monkeypatch.setattr(cl.InfeasibleError, "__init__", checked)
     yield
     assert not missing, f"InfeasibleError raised without a proof: {missing}"
+
+
+# Longest first (seconds on 2 cores, make test): under pytest-xdist (--dist loadfile) the files
+# that take minutes start at once instead of last, so both cores stay busy to the end.
+LONGEST_FIRST = ("browser/test_book.py", "test_pip_route.py", "browser/test_widgets.py",
+                 "test_cli.py", "test_learning_loop.py", "test_faults.py", "test_safety.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    def rank(item):
+        path = item.nodeid.split("::")[0]
+        for i, name in enumerate(LONGEST_FIRST):
+            if path.endswith(name):
+                return i
+        return len(LONGEST_FIRST)
+    items.sort(key=rank)             # stable: the order inside each file is kept

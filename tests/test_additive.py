@@ -1,11 +1,11 @@
-"""The additive-disturbance alternative of Appendix B (cslqr_lib.theory.additive)."""
+"""The additive-disturbance alternative of Appendix B (cslqr_lib.sls.additive)."""
 import math
 
 import numpy as np
 import pytest
 
 import cslqr_lib as cl
-from cslqr_lib.theory import additive as ad
+from cslqr_lib.sls import additive as ad
 from cslqr_lib.theory import estimation as es
 from cslqr_lib.sls.norms import stack_taps
 

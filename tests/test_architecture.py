@@ -121,3 +121,61 @@ def test_no_import_cycle():
 def test_module_size(module):
     n = len(MODULES[module][0].read_text().splitlines())
     assert n <= MAX_LINES, f"{module} has {n} lines; split it (one job per module)"
+
+
+# The layers of docs/architecture.md, lowest first: a module imports only from its own layer or
+# the ones before it in this list.
+LAYERS = (
+    ("cslqr_lib.validation", "cslqr_lib.errors", "cslqr_lib.config"),
+    ("cslqr_lib.runtime",),
+    ("cslqr_lib.model",),
+    ("cslqr_lib.sls",),
+    ("cslqr_lib.analysis",),
+    ("cslqr_lib.learning",),
+    ("cslqr_lib.theory",),
+    ("cslqr_lib",),                  # the public facade (``import cslqr_lib as cl``)
+    ("cslqr_lib.plotting",),
+    ("cslqr_lib.notebook",),
+    ("cslqr_lib.figures",),
+    ("cslqr_lib.__main__",),
+)
+
+
+def _layer(module):
+    best = None
+    for i, prefixes in enumerate(LAYERS):
+        for p in prefixes:
+            if (module == p or module.startswith(p + ".")) and (best is None or
+                                                                 len(p) > best[1]):
+                best = (i, len(p))
+    return best[0]
+
+
+def test_the_layers_are_the_documented_ones():
+    text = (PKG.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    table = [line.split("|")[1].strip() for line in text.splitlines()
+             if line.startswith("| `")]
+    documented = [cell.split()[0].strip("`,/") for cell in table]
+    ours = [p.rpartition(".")[2] for layer in LAYERS[:-1] for p in layer[:1] if p != "cslqr_lib"]
+    assert [d for d in documented if d in ours] == ours, (
+        f"docs/architecture.md lists the layers as {documented}; the test's order is {ours}")
+
+
+@pytest.mark.parametrize("module", sorted(m for m in MODULES if m != "cslqr_lib"))
+def test_imports_go_only_down_the_layers(module):
+    own = _layer(module)
+    up = sorted({e for e in _edges(module) if _layer(e) > own})
+    assert not up, f"{module} (layer {own}) imports from layers above it: {up}"
+
+
+def test_cvxpy_problems_are_built_only_by_the_engine_and_the_reference():
+    allowed = ("cslqr_lib.sls", "cslqr_lib.analysis.lmi")
+    found = []
+    for module, (path, _) in MODULES.items():
+        if module.startswith(allowed):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and \
+                    node.func.attr == "Problem":
+                found.append(f"{module}:{node.lineno}")
+    assert not found, f"cvxpy problems built outside sls/ and analysis/lmi.py: {found}"

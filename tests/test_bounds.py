@@ -8,7 +8,7 @@ import pytest
 import cslqr_lib as cl
 from cslqr_lib.theory import bounds as bd
 from cslqr_lib.analysis import closed_loop as clp
-from cslqr_lib.theory.gap import GapDetails
+from cslqr_lib.sls.doubly_robust import GapDetails
 
 Q, R = np.eye(2), np.eye(1)
 
@@ -242,7 +242,7 @@ def test_experiment_outcome(true_prob):
 
 # ----------------------------------------------------------------- documentation
 @pytest.mark.parametrize("module", ["theory.suboptimality_bounds", "theory.estimation_bounds", "analysis.closed_loop", "theory.suboptimality",
-                                    "plotting.bounds", "theory.additive", "theory.estimation"])
+                                    "plotting.bounds", "sls.additive", "theory.estimation"])
 def test_public_functions_document_parameters(module):
     import importlib
     import inspect

@@ -1,9 +1,9 @@
-"""errata.md, erratum 1 (cslqr_lib.theory.erratum, cslqr_lib.analysis.delta) and Theorem 3.1 on sampled true systems."""
+"""errata.md, erratum 1 (cslqr_lib.theory.erratum, cslqr_lib.analysis.model_errors) and Theorem 3.1 on sampled true systems."""
 import numpy as np
 import pytest
 
 import cslqr_lib as cl
-from cslqr_lib.analysis import closed_loop, delta
+from cslqr_lib.analysis import closed_loop, model_errors as delta
 from cslqr_lib.theory import counterexample, erratum
 
 

@@ -1,10 +1,10 @@
-"""Largest feasible excitation (Figure 2b): cslqr_lib.theory.excitation against cl.synthesize."""
+"""Largest feasible excitation (Figure 2b): cslqr_lib.sls.excitation against cl.synthesize."""
 import numpy as np
 import pytest
 
 import cslqr_lib as cl
 from cslqr_lib.sls import constraints as cons
-from cslqr_lib.theory.excitation import largest_sigma_eta, supported_sigma_eta
+from cslqr_lib.sls.excitation import largest_sigma_eta, supported_sigma_eta
 from cslqr_lib.model import section6 as setting
 
 L = 15

@@ -17,14 +17,14 @@ import cslqr_lib as cl  # noqa: E402
 from cslqr_lib.analysis.closed_loop import true_cost  # noqa: E402
 from cslqr_lib.learning import bootstrap as bs  # noqa: E402
 from cslqr_lib.learning import coverage_check  # noqa: E402
-from cslqr_lib.learning import loop as loop_module  # noqa: E402
+from cslqr_lib.learning import safe_loop as loop_module  # noqa: E402
 from cslqr_lib.learning.certainty_equivalence import (compare_certainty_equivalence,  # noqa: E402
                                                       worst_case_runs)
 from cslqr_lib.learning.evaluation import running_cost, worst_case_from_state  # noqa: E402
 from cslqr_lib.learning.history import KEPT, LOWERED  # noqa: E402
 from cslqr_lib.learning.schedule import (Segment, bootstrap_schedule,  # noqa: E402
                                          schedule_excitation, simulate_schedule)
-from cslqr_lib.learning.trials import bootstrap_coverage, loop_trial, loop_trials, stack  # noqa: E402
+from cslqr_lib.theory.learning_trials import bootstrap_coverage, loop_trial, loop_trials, stack  # noqa: E402
 from cslqr_lib.learning.update import choose_factor, update_uncertainty  # noqa: E402
 from cslqr_lib.model import section6  # noqa: E402
 from cslqr_lib.model.plants import box_problem  # noqa: E402

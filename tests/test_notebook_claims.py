@@ -15,11 +15,12 @@ from cslqr_lib.analysis.closed_loop import responses
 from cslqr_lib.analysis.tube import worst_case_tube
 from cslqr_lib.config import FAST
 from cslqr_lib.model import section6
-from cslqr_lib.theory import erratum, fir_checks, learning_checks as lc, sample_complexity_checks as sc
+from cslqr_lib.theory import erratum
+from cslqr_lib.notebook import fir_reduction as fir_checks, estimation_report as lc, sample_complexity as sc
 from cslqr_lib.theory.estimation import response_constants
-from cslqr_lib.theory import parametrisation as pz
-from cslqr_lib.theory import suboptimality_report as rep
-from cslqr_lib.theory import tightening_checks as tc
+from cslqr_lib.notebook import parametrisation as pz
+from cslqr_lib.notebook import suboptimality_report as rep
+from cslqr_lib.notebook import tightening as tc
 from cslqr_lib.theory.suboptimality import Experiment
 
 REPO = Path(__file__).resolve().parents[1]

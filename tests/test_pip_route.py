@@ -18,7 +18,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 README = (REPO / "README.md").read_text(encoding="utf-8")
-SLICE = ["tests/test_synthesis.py", "tests/test_readme_own_plant.py"]
+# What runs there: the README's own snippet and the engine against the independent LMI reference
+# (collection of every test file already shows every test dependency importable).
+SLICE = ["tests/test_readme_own_plant.py",
+         "tests/test_synthesis.py::test_cutting_planes_match_exact_lmi"]
 
 
 def _readme_commands():

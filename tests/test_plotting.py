@@ -85,7 +85,7 @@ def test_plot_robust_panel_fits_the_tube(taps):
 
 # ----------------------------------------------------------------------------- notebook plots
 def test_plot_gain_set_marks_the_gains(di_prob):
-    from cslqr_lib.theory.parametrisation import nonconvexity_demo
+    from cslqr_lib.notebook.parametrisation import nonconvexity_demo
     demo = nonconvexity_demo(di_prob, grid=21)
     fig, ax = plotting.plot_gain_set(demo)
     marks = [tuple(np.ravel(line.get_xydata())) for line in ax.get_lines()]
@@ -94,7 +94,7 @@ def test_plot_gain_set_marks_the_gains(di_prob):
 
 
 def test_plot_feasibility_and_cost_curves():
-    from cslqr_lib.theory.tightening_checks import FeasibilityCurves
+    from cslqr_lib.notebook.tightening import FeasibilityCurves
     eps = np.array([0.01, 0.05])
     curves = FeasibilityCurves(eps, np.array([0.2, 0.9]), np.array([0.3, 1.2]), np.array([0.1, 0.5]),
                                {"L1 printed": 0.06, "L1 sound": 0.04, "H-inf": 0.08})
@@ -106,7 +106,7 @@ def test_plot_feasibility_and_cost_curves():
 
 def test_plot_small_ball_panels():
     from cslqr_lib.plotting.bounds import plot_small_ball_panels
-    from cslqr_lib.theory.sample_complexity_checks import small_ball_c1
+    from cslqr_lib.notebook.sample_complexity import small_ball_c1
     c1 = small_ball_c1(thetas=(0.1, 0.5), n_samples=2000)
     fig, axes = plot_small_ball_panels(c1)
     assert len(axes) == 2 and "theta = 0.5" in axes[1].get_title()
@@ -149,10 +149,10 @@ def test_live_responses_and_bars(taps):
 @pytest.mark.parametrize("module", ["plotting.live", "plotting.sls", "notebook.widgets", "notebook.memo",
                                     "notebook.response_widget", "notebook.robust_widget",
                                     "notebook.fir_widget", "notebook.bounds_widget",
-                                    "notebook.learning_widget", "theory.parametrisation",
-                                    "theory.tightening_checks", "theory.fir_checks",
-                                    "theory.suboptimality_report", "theory.learning_checks",
-                                    "theory.sample_complexity_checks"])
+                                    "notebook.learning_widget", "notebook.parametrisation",
+                                    "notebook.tightening", "notebook.fir_reduction",
+                                    "notebook.suboptimality_report", "notebook.estimation_report",
+                                    "notebook.sample_complexity"])
 def test_public_functions_document_parameters(module):
     import importlib
     import inspect

@@ -3,15 +3,21 @@ systems, through the same sweep (joblib processes, checkpoints), asserting no un
 sampled error in its budget and at least half on its boundary; and the check can fail: a nominal
 controller whose constraint binds, and a robust one checked against ten times its budget, show
 negative margins that the worst-case simulation confirms."""
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import cslqr_lib as cl
-from cslqr_lib.analysis import boundary, safety, safety_grid
+from cslqr_lib.analysis import boundary, safety
 from cslqr_lib.analysis.adversary import simulate_worst_case, worst_case_inputs
-from cslqr_lib.analysis.safety_report import summarise
 from cslqr_lib.model import section6
 from cslqr_lib.theory.estimation import worst_case_peaks
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import safety_grid  # noqa: E402  (benchmarks/: the benchmark's grid of settings)
+from safety_report import summarise  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ import pytest
 
 import cslqr_lib as cl
 from cslqr_lib.sls import constraints as cons
-from cslqr_lib.theory import warmstart as ws
+from cslqr_lib.sls import warmstart as ws
 from cslqr_lib.model import section6 as setting
 
 EPS, SIGMA_ETA, L, H = 0.008, 0.5, 15, 20

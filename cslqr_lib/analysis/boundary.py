@@ -32,7 +32,7 @@ Families of :func:`sample_errors` (a batch is at least half ``"rows"``):
     :func:`cslqr_lib.sample_in_uncertainty`: uniform random entries scaled until one of the two
     norms reaches its bound.
 ``"vertex"``
-    One entry ``+-min(eps_2, eps_inf)`` per matrix (:func:`cslqr_lib.analysis.delta.vertex_errors`):
+    One entry ``+-min(eps_2, eps_inf)`` per matrix (:func:`cslqr_lib.analysis.model_errors.vertex_errors`):
     both norms at the bound when ``eps_2 = eps_inf``, one row only.
 ``"interior"``
     A ``"rows"`` or ``"sampled"`` error with each matrix scaled by its own uniform factor in
@@ -44,7 +44,7 @@ import numpy as np
 
 from ..model.systems import LinearSystem, Uncertainty, sample_in_uncertainty
 from ..validation import as_nonneg, as_positive_int, as_rng, check_type
-from .delta import in_budget, vertex_errors
+from .model_errors import in_budget, vertex_errors
 
 FAMILIES = ("rows", "sampled", "vertex", "interior")
 MIX = {"rows": 0.5, "sampled": 0.25, "vertex": 0.125, "interior": 0.125}

@@ -316,3 +316,27 @@ def lqr_cost(system, Q, R):
     R = as_matrix(R, "R", (system.d, system.d))
     P = solve_discrete_are(system.A, system.B, Q, R)
     return float(np.sqrt(np.trace(P)))
+
+
+def lqr_gain(system, Q, R):
+    """The unconstrained LQR gain in this library's convention ``u = K x`` (from the DARE, as
+    :func:`lqr_cost`; ``control.dlqr`` returns ``-K`` for ``u = -K x``).
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The plant.
+    Q : array_like, shape (n, n)
+        State cost.
+    R : array_like, shape (d, d)
+        Input cost.
+
+    Returns
+    -------
+    numpy.ndarray, shape (d, n)
+    """
+    Q = as_matrix(Q, "Q", (system.n, system.n))
+    R = as_matrix(R, "R", (system.d, system.d))
+    A, B = system.A, system.B
+    P = solve_discrete_are(A, B, Q, R)
+    return -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)

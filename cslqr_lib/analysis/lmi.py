@@ -257,3 +257,64 @@ def synthesize_lmi(prob, L, uncertainty, gamma, tau, paper_l1=False, solver=None
     phi_x = np.array([P.value for P in Px]) / sv
     phi_u = np.array([P.value for P in Pu]) / sv
     return LMIResult((float(J.value) / sv, phi_x, phi_u, np.asarray(V.value) / sv), report)
+
+
+def smallest_gamma(prob, uncertainty, L, solver=None):
+    """The smallest H-infinity term of (3.6) over all FIR responses of length ``L``.
+
+    ``sqrt2 ||[eA2 Phi_x; eB2 Phi_u]||_Hinf + ||V||_2`` under the dynamics (3.4) only, by the
+    Gram-matrix LMI of Dumitrescu's Theorem 5.8 (:func:`hinf_lmi`).
+    (3.6) needs ``gamma`` above it, so a value ``>= 1`` proves (3.6) infeasible whatever the
+    polytopes and L1 bound.
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR
+        Only its system is used.
+    uncertainty : Uncertainty
+    L : int
+    solver : str or None
+        One cvxpy solver instead of the reference's chain (the answer is accepted by its
+        residuals, :func:`solve_checked`; ``SolverFailedError`` if none
+        passes).
+
+    Returns
+    -------
+    float
+    """
+    A, B, n, d = prob.system.A, prob.system.B, prob.n, prob.d
+    u = uncertainty
+    Px = [cp.Variable((n, n)) for _ in range(L)]
+    Pu = [cp.Variable((d, n)) for _ in range(L)]
+    V = A @ Px[-1] + B @ Pu[-1]
+    h, nu = cp.Variable(nonneg=True), cp.Variable(nonneg=True)
+    cons = [Px[0] == np.eye(n), cp.sigma_max(V) <= nu]
+    cons += [Px[t + 1] == A @ Px[t] + B @ Pu[t] for t in range(L - 1)]
+    cons += hinf_lmi([cp.vstack([u.eps_A_2 * Px[t], u.eps_B_2 * Pu[t]]) for t in range(L)], h, n)
+    problem = cp.Problem(cp.Minimize(np.sqrt(2) * h + nu), cons)
+    solve_checked(problem, REFERENCE_CHAIN if solver is None else ((solver, {}),),
+                  what="the smallest-gamma SDP")
+    return float(np.sqrt(2) * h.value + nu.value)
+
+
+def hinf_norm_lmi(G, solver=None):
+    """``||sum_t G_t z^-t||_Hinf`` of fixed FIR taps by the Gram LMI (:func:`hinf_lmi`): the
+    smallest ``h`` it admits, accepted by its residuals (:func:`solve_checked`).
+
+    Parameters
+    ----------
+    G : numpy.ndarray, shape (L, p, m)
+        The taps.
+    solver : str or None
+        One cvxpy solver instead of :data:`REFERENCE_CHAIN`.
+
+    Returns
+    -------
+    float
+    """
+    G = np.asarray(G, dtype=float)
+    h = cp.Variable(nonneg=True)
+    sdp = cp.Problem(cp.Minimize(h), hinf_lmi([cp.Constant(g) for g in G], h, G.shape[2]))
+    solve_checked(sdp, REFERENCE_CHAIN if solver is None else ((solver, {}),),
+                  what="the H-infinity SDP")
+    return float(h.value)

@@ -27,7 +27,7 @@ A setting that (3.6) cannot meet (:class:`cslqr_lib.InfeasibleError`) or no solv
 (:class:`cslqr_lib.SolverFailedError`) is skipped and counted. :func:`run` sends the settings
 through :func:`cslqr_lib.runtime.sweep.sweep` (joblib processes, or a Dask cluster through
 ``joblib.parallel_config(backend="dask")``, per-task checkpoints); every task's randomness comes
-from its ``seed``, so results do not depend on scheduling. :mod:`.safety_report` summarises.
+from its ``seed``, so results do not depend on scheduling. ``benchmarks/safety_report.py`` summarises.
 """
 import time
 import warnings
@@ -40,12 +40,12 @@ from ..model.plants import box_problem
 from ..model.systems import LinearSystem, Uncertainty, perturb
 from ..runtime.sweep import sweep
 from ..sls.synthesis import synthesize
-from ..theory.estimation import worst_case_peaks
+from .batch import worst_case_peaks
 from ..validation import as_nonneg, as_positive_int, check_type
 from .adversary import simulate_worst_case
 from .boundary import classify, sample_errors
 from .closed_loop import closed_loop
-from .delta import shifted
+from .model_errors import shifted
 
 REFUTE_TOL = 1e-9      # a simulated ratio above certificate + this refutes the certificate
 FLAGS = ("in_budget", "on_boundary", "A_every_row", "A_both", "B_every_row", "B_both")

@@ -7,7 +7,7 @@ infeasible, the largest feasible ``eps``, and the controller synthesised there.
   printed bound a perturbed estimate can have a smallest tau just below 1, and then
   the tightening ``tau/(1-tau)`` makes the polytope constraints fail).
 * The largest ``eps`` for which the learning synthesis (3.6) with ``sigma_eta = 0.5`` is
-  feasible at ``x0 = 0`` (bisection on :func:`cslqr_lib.theory.excitation.largest_sigma_eta`;
+  feasible at ``x0 = 0`` (bisection on :func:`cslqr_lib.sls.excitation.largest_sigma_eta`;
   ``x0 = 0`` is the most favourable start for a symmetric polytope, so no initial
   condition can do better). The estimate is ``estimate(eps, seed)``: one error
   direction, rescaled with ``eps``.
@@ -21,8 +21,8 @@ import numpy as np
 
 import cslqr_lib as cl
 
-from ..theory.excitation import largest_sigma_eta
-from ..theory.warmstart import handover_radius
+from ..sls.excitation import largest_sigma_eta
+from ..sls.warmstart import handover_radius
 from ..runtime import cache
 from ..model import section6
 from ..runtime.sweep import sweep

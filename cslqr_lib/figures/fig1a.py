@@ -5,7 +5,7 @@ The paper's ``eps_inf = 0.1`` is infeasible for (3.6) (the smallest achievable L
 term is >= 1 for both bounds, :mod:`cslqr_lib.figures.design`); the panel is drawn at
 the largest feasible ``eps`` and says so. Starts with ``||x0||_inf <= r_T`` use the
 learning controller directly; larger ones are first brought into the box of radius
-``r_T`` by :func:`cslqr_lib.theory.warmstart.warm_start` (sound hand-over: see that module).
+``r_T`` by :func:`cslqr_lib.sls.warmstart.warm_start` (sound hand-over: see that module).
 """
 from dataclasses import dataclass, field
 
@@ -13,7 +13,7 @@ import numpy as np
 
 import cslqr_lib as cl
 
-from ..theory import warmstart as ws
+from ..sls import warmstart as ws
 from ..model import section6
 from . import style
 from . import trajplot

@@ -1,6 +1,6 @@
 """Figure 2b: the largest excitation ``sigma_eta`` for which the robust learning
 synthesis is feasible, against the size ``r_x`` of the state box, for several
-``eps``, at ``x0 = 0`` (:func:`cslqr_lib.theory.excitation.largest_sigma_eta`).
+``eps``, at ``x0 = 0`` (:func:`cslqr_lib.sls.excitation.largest_sigma_eta`).
 
 The state set is ``{|x|_inf <= r_x}``, the input set stays ``[-4, 4]``; the estimate
 for each ``eps`` is ``estimate(eps, seed)`` (one error direction, rescaled). Entries
@@ -14,7 +14,7 @@ import numpy as np
 
 import cslqr_lib as cl
 
-from ..theory.excitation import largest_sigma_eta
+from ..sls.excitation import largest_sigma_eta
 from ..model import section6
 from . import style
 from ..runtime.sweep import sweep

@@ -1,6 +1,6 @@
 """Figure 2c: the relative robustness cost gap ``M_zeta`` (4.3) against ``eps``,
 with the paper's printed L1 bound (the setting of the paper) and with the sound
-bound, side by side (:func:`cslqr_lib.theory.gap.robustness_gap_details`, FIR length
+bound, side by side (:func:`cslqr_lib.sls.doubly_robust.robustness_gap_details`, FIR length
 L = 30, on the true system at ``x0 = 0``).
 
 ``M_zeta = inf`` where the doubly robust problem (4.2) is infeasible (in

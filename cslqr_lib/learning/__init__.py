@@ -2,7 +2,7 @@
 (:mod:`.least_squares`), data-driven error bounds by the bootstrap (:mod:`.bootstrap`, on a
 schedule of controllers :mod:`.schedule`, and the statistical check of their coverage
 :mod:`.coverage_check`), and the safe learning loop built on them
-(:mod:`cslqr_lib.learning.loop`: the budget update :mod:`.update`, the evaluation on the true system
+(:mod:`cslqr_lib.learning.safe_loop`: the budget update :mod:`.update`, the evaluation on the true system
 :mod:`.evaluation`, the record :mod:`.history`, repeated trials :mod:`.trials`, and the
 certainty-equivalence comparison :mod:`.certainty_equivalence`).
 
@@ -21,7 +21,7 @@ from .history import LearningHistory
 from .inputs import WindowController, fit_input_model, recover_excitation
 from .least_squares import (as_trajectory, check_data, excitation, least_squares,
                             least_squares_batch, residuals)
-from .loop import safe_learning_loop
+from .safe_loop import safe_learning_loop
 
 __all__ = ["BootstrapResult", "LearningHistory", "WindowController", "as_trajectory",
            "bootstrap_estimate", "bootstrap_uncertainty", "check_data", "error_norms",

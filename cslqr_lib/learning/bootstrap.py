@@ -42,7 +42,7 @@ import numpy as np
 from ..analysis.closed_loop import closed_loop
 from ..errors import DataError
 from ..model.systems import LinearSystem, Uncertainty
-from ..theory.estimation import simulate_batch
+from ..analysis.batch import simulate_batch
 from ..validation import MAX_STEPS, as_bool, as_positive_int, as_rng
 from .checks import check_bootstrap_args
 from .inputs import fit_input_model, recover_excitation

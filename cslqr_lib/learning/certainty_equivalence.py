@@ -19,7 +19,7 @@ from ..analysis.bruteforce import exact_worst_case, worst_case_trajectory
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty, sample_in_uncertainty
 from ..sls.synthesis import SynthesisResult, synthesize
-from ..theory.estimation import worst_case_peaks
+from ..analysis.batch import worst_case_peaks
 from ..validation import as_positive_int
 
 

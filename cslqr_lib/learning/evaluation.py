@@ -2,7 +2,7 @@
 constraint values from the state where it took over, its LQR cost, the optimal constrained cost
 for comparison, and the error of the estimate it was designed on.
 
-Only the evaluation of :func:`cslqr_lib.learning.loop.safe_learning_loop` calls these with the
+Only the evaluation of :func:`cslqr_lib.learning.safe_loop.safe_learning_loop` calls these with the
 true system; no design ever sees it.
 
 **The exact worst case from a mid-trajectory state.** A controller that takes over at time

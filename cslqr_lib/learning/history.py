@@ -1,4 +1,4 @@
-"""The record of a safe learning loop (:func:`cslqr_lib.learning.loop.safe_learning_loop`): one
+"""The record of a safe learning loop (:func:`cslqr_lib.learning.safe_loop.safe_learning_loop`): one
 :class:`Episode` per learning episode, the :class:`FinalStage` (the unexcited robust controller),
 and :class:`LearningHistory` with the per-design arrays that the plots and tests read.
 
@@ -194,7 +194,7 @@ class LoopSummary:
 
 @dataclass
 class LearningHistory:
-    """Everything :func:`~cslqr_lib.learning.loop.safe_learning_loop` did.
+    """Everything :func:`~cslqr_lib.learning.safe_loop.safe_learning_loop` did.
 
     Attributes
     ----------
@@ -280,7 +280,7 @@ class LearningHistory:
     def safe_event_confidence(self):
         """Approximate lower bound on the probability of the event on which the loop is safe:
         that the prior and every bootstrap bound offered hold together
-        (:mod:`cslqr_lib.learning.loop`, "What is guaranteed").
+        (:mod:`cslqr_lib.learning.safe_loop`, "What is guaranteed").
 
         By the union bound, ``max(0, 1 - (1 - prior_confidence) - sum_i (1 - confidence_i))``
         over the :attr:`bootstraps_offered` bounds, each at its ``confidence_i`` (the loop's

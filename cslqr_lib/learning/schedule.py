@@ -1,6 +1,6 @@
 """Closed-loop data from a *schedule* of controllers, and the closed-loop bootstrap on them.
 
-The safe learning loop (:mod:`cslqr_lib.learning.loop`) drives the plant with a different
+The safe learning loop (:mod:`cslqr_lib.learning.safe_loop`) drives the plant with a different
 learning controller (5.1) in each episode, each started mid-trajectory from the state where the
 previous one stopped (its internal state reset to zero), or kept running (its internal state
 carried on). All data form one trajectory ``x`` (T+1, n), ``u`` (T, d) cut into consecutive

@@ -13,7 +13,6 @@ errata.md, "Where the reproduction differs") the widget says Infeasible.
 """
 import math
 
-from ..errors import InfeasibleError
 from ..model import section6
 from ..plotting.bounds import plot_suboptimality
 from ..plotting.live import LiveBars, make_opaque

@@ -1,7 +1,7 @@
 """Notebook 08's widget: the safe learning loop on the double integrator over the excitation
 ``sigma_eta``, the episode length ``T`` and the confidence of the bootstrap bounds.
 
-Each setting runs :func:`cslqr_lib.learning.loop.safe_learning_loop` once (fixed seed) on the
+Each setting runs :func:`cslqr_lib.learning.safe_loop.safe_learning_loop` once (fixed seed) on the
 Section 6 double integrator from a coarse initial estimate. Left: the four budgets designed
 against and the bootstrap bounds offered after each episode (dots), against the data
 collected. Middle: the certified cost bound, the cost actually paid (excitation included), the
@@ -15,7 +15,7 @@ first design is infeasible even without excitation says Infeasible.
 import numpy as np
 
 from ..learning.history import KEPT
-from ..learning.loop import safe_learning_loop
+from ..learning.safe_loop import safe_learning_loop
 from ..model import section6
 from ..model.problem import ConstrainedLQR
 from ..model.systems import LinearSystem, Uncertainty, perturb

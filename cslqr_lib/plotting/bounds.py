@@ -8,13 +8,11 @@ import math
 
 import matplotlib.pyplot as plt
 import numpy as np
+from .axes import axes
 
 
 def _axes(ax, figsize=(5, 3.5)):
-    if ax is None:
-        fig, ax = plt.subplots(figsize=figsize)
-        return fig, ax
-    return ax.figure, ax
+    return axes(ax, figsize=figsize)
 
 
 def _applies_line(ax, x, y, applies, **kw):
@@ -299,7 +297,7 @@ def classify(comparison):
     Parameters
     ----------
     comparison : Comparison
-        From :func:`cslqr_lib.theory.additive.compare_reductions`.
+        From :func:`cslqr_lib.sls.additive.compare_reductions`.
 
     Returns
     -------
@@ -356,13 +354,13 @@ def plot_reduction_map(grid, r_x_values, x0_norms, ax=None):
 
 
 def plot_small_ball_panels(c1, figsize=(11, 3)):
-    """One panel per ``theta`` of a :class:`cslqr_lib.theory.sample_complexity_checks.SmallBallC1`:
+    """One panel per ``theta`` of a :class:`cslqr_lib.notebook.sample_complexity.SmallBallC1`:
     Monte Carlo and exact probabilities against the shift with Proposition C.1's bound.
 
     Parameters
     ----------
     c1 : SmallBallC1
-        From :func:`cslqr_lib.theory.sample_complexity_checks.small_ball_c1`.
+        From :func:`cslqr_lib.notebook.sample_complexity.small_ball_c1`.
     figsize : tuple of float
         Figure size in inches.
 

@@ -1,12 +1,12 @@
 """Plots for notebook 08 (the safe learning loop).
 
 Each ``plot_*(..., ax=None)`` draws on the given axes (a new figure when None) and returns
-``(fig, ax)`` or ``(fig, axes)``; the numbers come from :mod:`cslqr_lib.learning.trials`,
+``(fig, ax)`` or ``(fig, axes)``; the numbers come from :mod:`cslqr_lib.theory.learning_trials`,
 :mod:`cslqr_lib.learning.certainty_equivalence` and :class:`cslqr_lib.learning.history.
 LearningHistory`. Designs are drawn against the data collected before them (0 for the first).
 """
-import matplotlib.pyplot as plt
 import numpy as np
+from .axes import axes
 
 BUDGET_LABELS = (r"$\epsilon_{A,2}$", r"$\epsilon_{B,2}$", r"$\epsilon_{A,\infty}$",
                  r"$\epsilon_{B,\infty}$")
@@ -15,11 +15,7 @@ BUDGET_STYLES = (dict(color="C0", ls="-"), dict(color="C1", ls="-"),
 
 
 def _axes(ax, count=1, figsize=None):
-    if ax is None:
-        fig, ax = plt.subplots(1, count, figsize=figsize or (4.5 * count, 3.4))
-        return fig, ax
-    fig = (ax[0] if isinstance(ax, (list, tuple, np.ndarray)) else ax).figure
-    return fig, ax
+    return axes(ax, count, figsize or (4.5 * count, 3.4))
 
 
 def plot_ce_comparison(comparison, runs, axes=None):
@@ -79,7 +75,7 @@ def plot_coverage(coverage, axes=None):
     Parameters
     ----------
     coverage : CoverageResult
-        From :func:`~cslqr_lib.learning.trials.bootstrap_coverage`.
+        From :func:`~cslqr_lib.theory.learning_trials.bootstrap_coverage`.
     axes : sequence of 2 Axes or None
         Where to draw.
 
@@ -132,7 +128,7 @@ def plot_loop_budgets(stacked, ax=None, prior_line=True, proposals=None):
     Parameters
     ----------
     stacked : dict
-        From :func:`~cslqr_lib.learning.trials.stack` (or one loop's, with a trial axis of 1).
+        From :func:`~cslqr_lib.theory.learning_trials.stack` (or one loop's, with a trial axis of 1).
     ax : Axes or None
         Where to draw.
     prior_line : bool
@@ -168,7 +164,7 @@ def plot_loop_costs(stacked, ax=None):
     Parameters
     ----------
     stacked : dict
-        From :func:`~cslqr_lib.learning.trials.stack`.
+        From :func:`~cslqr_lib.theory.learning_trials.stack`.
     ax : Axes or None
         Where to draw.
 
@@ -202,7 +198,7 @@ def plot_loop_margins(history, ax=None, stacked=None):
     ax : Axes or None
         Where to draw.
     stacked : dict or None
-        Trials (:func:`~cslqr_lib.learning.trials.stack`) for the title.
+        Trials (:func:`~cslqr_lib.theory.learning_trials.stack`) for the title.
 
     Returns
     -------

@@ -3,17 +3,14 @@ on ``ax`` (a new figure when ``None``) and returns ``(fig, ax)``; none of them
 computes anything beyond what it is given (python-control's split between
 ``*_response`` and ``*_plot``). The widgets' updatable artists are in
 :mod:`cslqr_lib.plotting.live`."""
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..analysis.tube import box_rows
+from .axes import axes
 
 
 def _axes(ax, figsize=(5, 3.2)):
-    if ax is None:
-        fig, ax = plt.subplots(figsize=figsize)
-        return fig, ax
-    return ax.figure, ax
+    return axes(ax, figsize=figsize)
 
 
 def plot_responses(phi_x, phi_u, ax=None, title=None):
@@ -308,14 +305,14 @@ def plot_robust_panel(robust, nominal, coordinate, random=(), worst=(), polytope
 
 
 def plot_gain_set(demo, ax=None):
-    """The set ``{K : G(K) <= b}`` of a :class:`cslqr_lib.theory.parametrisation.NonConvexityDemo`
+    """The set ``{K : G(K) <= b}`` of a :class:`cslqr_lib.notebook.parametrisation.NonConvexityDemo`
     (green) over its grid of static gains ``K = [k1, k2]``, with the two gains (dots) and their
     midpoint (cross): the set is not convex (Section 2).
 
     Parameters
     ----------
     demo : NonConvexityDemo
-        From :func:`cslqr_lib.theory.parametrisation.nonconvexity_demo`.
+        From :func:`cslqr_lib.notebook.parametrisation.nonconvexity_demo`.
     ax : matplotlib.axes.Axes or None
         Where to draw (a new figure when None).
 
@@ -340,14 +337,14 @@ def plot_gain_set(demo, ax=None):
 
 def plot_feasibility(curves, ax=None):
     """The smallest achievable L1 terms (printed and sound bound) and H-infinity term of (3.6)
-    against ``eps`` (:class:`cslqr_lib.theory.tightening_checks.FeasibilityCurves`), the limit 1
+    against ``eps`` (:class:`cslqr_lib.notebook.tightening.FeasibilityCurves`), the limit 1
     and the largest feasible ``eps`` of each family (dotted): feasibility needs every curve below 1
     (errata.md, erratum 1).
 
     Parameters
     ----------
     curves : FeasibilityCurves
-        From :func:`cslqr_lib.theory.tightening_checks.feasibility_curves`.
+        From :func:`cslqr_lib.notebook.tightening.feasibility_curves`.
     ax : matplotlib.axes.Axes or None
         Where to draw (a new figure when None).
 
@@ -369,12 +366,12 @@ def plot_feasibility(curves, ax=None):
 
 def plot_cost_against_L(cost, ax=None, eps=None):
     """The exact nominal FIR cost ``J_L`` against ``L`` converging to ``J_star`` (dashed), and the
-    robust objective ``J/(1-gamma)`` and cost ``J`` of (3.6) (:class:`cslqr_lib.theory.fir_checks.CostAgainstL`).
+    robust objective ``J/(1-gamma)`` and cost ``J`` of (3.6) (:class:`cslqr_lib.notebook.fir_reduction.CostAgainstL`).
 
     Parameters
     ----------
     cost : CostAgainstL
-        From :func:`cslqr_lib.theory.fir_checks.cost_against_L`.
+        From :func:`cslqr_lib.notebook.fir_reduction.cost_against_L`.
     ax : matplotlib.axes.Axes or None
         Where to draw (a new figure when None).
     eps : float or None

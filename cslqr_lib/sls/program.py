@@ -7,7 +7,7 @@ different data (:class:`Numbers`) and one of two objectives:
 * the doubly robust (4.2) (``sigma / (1 - zeta_inf)``, factor-2 or factor-3 tightening, fixed
   H-infinity and L1 levels, ``V = 0``) and the additive (B.1) (enlarged ``sigma``, ``tau = 0``);
 * the largest excitation of Figure 2b (objective ``"excitation"``, module docstring of
-  :mod:`cslqr_lib.theory.excitation`).
+  :mod:`cslqr_lib.sls.excitation`).
 
 Homogenised variables (Charnes-Cooper). With ``s = 1/(1 - gamma)`` and ``Y = s Phi``, every
 constraint of (3.6) is homogeneous of degree one in ``(Y, s)`` and ``J(Y) = s J(Phi)``, so
@@ -331,7 +331,7 @@ def build(st, F_x, F_u):
     if not st.tail:
         cons.append(W == 0)
     if st.objective == "excitation":
-        t = var["t"] = cp.Variable(name="t")               # 1 / sigma_eff (theory/excitation.py)
+        t = var["t"] = cp.Variable(name="t")               # 1 / sigma_eff (sls/excitation.py)
         P["u_offset"] = cp.Parameter(st.n_u_rows, name="u_offset")
         rhs_x, rhs_u = P["b_x"] * t, P["b_u"] * t - P["u_offset"]
     else:

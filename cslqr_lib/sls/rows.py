@@ -4,7 +4,7 @@ Each function returns cvxpy constraints (and, where useful, the expression it bo
 constraint family of the paper, written once and shared by the synthesis program
 (:mod:`cslqr_lib.sls.program`: nominal, robust (3.6), learning, largest excitation, doubly robust
 (4.2), additive (B.1)), the smallest-tau LP (:mod:`cslqr_lib.sls.diagnose`) and the
-finite-horizon warm start (:mod:`cslqr_lib.theory.warmstart`).
+finite-horizon warm start (:mod:`cslqr_lib.sls.warmstart`).
 
 Layout. FIR taps enter as block rows: ``Y = [Phi(1) ... Phi(L)]`` of shape ``(r, L n)``, so
 ``A @ Y_x[:, :-n]`` maps every tap at once. The programs use homogenised responses ``Y = s Phi``

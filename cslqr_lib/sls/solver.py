@@ -23,6 +23,14 @@ SOLVER_CHAIN = (
     ("SCS", dict(eps_abs=1e-9, eps_rel=1e-9, max_iters=200000)),
 )
 
+# The warm start's chain (sls/warmstart.py): shorter Clarabel steps first (the default steps stall
+# on that program), then other regularisation, then SCS. It is called with accept_inaccurate=True
+# because every warm-start design is re-checked in numpy afterwards (warmstart.certify): the same
+# rule as SOLVER_CHAIN's, an answer counts by its residuals.
+WARM_START_CHAIN = (("CLARABEL", dict(max_step_fraction=0.9)),
+                    ("CLARABEL", dict(static_regularization_constant=1e-7)),
+                    ("SCS", dict(eps_abs=1e-7, eps_rel=1e-7, max_iters=100000)))
+
 
 class ProvenInfeasible(InfeasibleError):
     """A solver proved the program infeasible at the loaded numbers (status ``infeasible``).

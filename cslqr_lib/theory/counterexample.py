@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.bruteforce import exact_worst_case
-from ..analysis.delta import shifted, vertex_errors
+from ..analysis.model_errors import shifted, vertex_errors
 from ..analysis.tube import worst_case_tube
 from ..model.systems import Uncertainty, sample_in_uncertainty
 from ..sls.constraints import tightening
@@ -195,7 +195,7 @@ def search_violation(res, uncertainty=None, n_random=200, n_starts=3, maxfev=300
     """Search the eps-ball around the design model for a true system that breaks ``res``.
 
     One on which ``res``'s controller violates a constraint (or leaves its tightened tube).
-    Stages: all vertex errors (:func:`cslqr_lib.analysis.delta.vertex_errors`); ``n_random``
+    Stages: all vertex errors (:func:`cslqr_lib.analysis.model_errors.vertex_errors`); ``n_random``
     errors on the budget boundary (:func:`cslqr_lib.sample_in_uncertainty`); then Nelder-Mead
     from the ``n_starts`` best errors so far (``maxfev`` evaluations each), maximising the
     utilisation and, separately, the share of the tightening used. Every candidate is inside

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sls.constraints import l1_robustness
-from ..analysis.delta import realised_norms, vertex_errors
+from ..analysis.model_errors import realised_norms, vertex_errors
+from ..analysis.lmi import smallest_gamma  # the SDP lives with the independent reference
 from ..sls.synthesis import smallest_tau
 from ..model.systems import Uncertainty, perturb
 from ..validation import check_type
@@ -52,7 +53,7 @@ def compare_l1(phi_x, phi_u, V, uncertainty):
     """Printed vs sound L1 bound and the realised worst case (errata.md, erratum 1).
 
     ``realised`` maximises the exact ``||delta_L||_L1`` over
-    :func:`cslqr_lib.analysis.delta.vertex_errors`, which contain a maximiser over the whole
+    :func:`cslqr_lib.analysis.model_errors.vertex_errors`, which contain a maximiser over the whole
     budget when ``eps_2 >= eps_inf``.
 
     Parameters
@@ -166,43 +167,3 @@ def feasibility_limit(prob, L, paper_l1=False, seed=None, eps_hi=0.25, tol=1e-4,
         mid = (lo + hi) / 2
         lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
     return lo
-
-
-def smallest_gamma(prob, uncertainty, L, solver=None):
-    """The smallest H-infinity term of (3.6) over all FIR responses of length ``L``.
-
-    ``sqrt2 ||[eA2 Phi_x; eB2 Phi_u]||_Hinf + ||V||_2`` under the dynamics (3.4) only, by the
-    Gram-matrix LMI of Dumitrescu's Theorem 5.8 (:func:`cslqr_lib.analysis.lmi.hinf_lmi`).
-    (3.6) needs ``gamma`` above it, so a value ``>= 1`` proves (3.6) infeasible whatever the
-    polytopes and L1 bound.
-
-    Parameters
-    ----------
-    prob : ConstrainedLQR
-        Only its system is used.
-    uncertainty : Uncertainty
-    L : int
-    solver : str or None
-        One cvxpy solver instead of the reference's chain (the answer is accepted by its
-        residuals, :func:`cslqr_lib.analysis.lmi.solve_checked`; ``SolverFailedError`` if none
-        passes).
-
-    Returns
-    -------
-    float
-    """
-    import cvxpy as cp
-    from ..analysis.lmi import REFERENCE_CHAIN, hinf_lmi, solve_checked
-    A, B, n, d = prob.system.A, prob.system.B, prob.n, prob.d
-    u = uncertainty
-    Px = [cp.Variable((n, n)) for _ in range(L)]
-    Pu = [cp.Variable((d, n)) for _ in range(L)]
-    V = A @ Px[-1] + B @ Pu[-1]
-    h, nu = cp.Variable(nonneg=True), cp.Variable(nonneg=True)
-    cons = [Px[0] == np.eye(n), cp.sigma_max(V) <= nu]
-    cons += [Px[t + 1] == A @ Px[t] + B @ Pu[t] for t in range(L - 1)]
-    cons += hinf_lmi([cp.vstack([u.eps_A_2 * Px[t], u.eps_B_2 * Pu[t]]) for t in range(L)], h, n)
-    problem = cp.Problem(cp.Minimize(np.sqrt(2) * h + nu), cons)
-    solve_checked(problem, REFERENCE_CHAIN if solver is None else ((solver, {}),),
-                  what="the smallest-gamma SDP")
-    return float(np.sqrt(2) * h.value + nu.value)

@@ -4,7 +4,7 @@ budget, their true cost ``J(A*, B*, K_hat)`` against ``J_star``, and the
 right-hand sides of Theorem 4.1 and Theorem A.5 at the same budget.
 
 ``J_star`` is approximated from above by the FIR optimum of Proposition 2.1 at
-length ``L_gap`` (the ``J_star`` of :func:`cslqr_lib.theory.gap.robustness_gap_details`)
+length ``L_gap`` (the ``J_star`` of :func:`cslqr_lib.sls.doubly_robust.robustness_gap_details`)
 and bounded below by the unconstrained LQR cost; the suboptimality is reported
 against both (``subopt`` and ``subopt_lqr``, the latter never smaller).
 """
@@ -16,7 +16,7 @@ import numpy as np
 from . import suboptimality_bounds as bd
 from ..analysis.closed_loop import lqr_cost, true_cost
 from ..errors import InfeasibleError, SearchInconclusiveError
-from .gap import robustness_gap_details
+from ..sls.doubly_robust import robustness_gap_details
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import synthesize
 from ..model.systems import Uncertainty, perturb
@@ -144,7 +144,7 @@ class Experiment:
         Returns
         -------
         details : GapDetails
-            :func:`cslqr_lib.theory.gap.robustness_gap_details` (factor 2).
+            :func:`cslqr_lib.sls.doubly_robust.robustness_gap_details` (factor 2).
         details_fir : GapDetails
             :func:`cslqr_lib.theory.suboptimality_bounds.fir_gap_details` (factor 3).
         """

@@ -9,7 +9,7 @@ The sound version (default) therefore requires ``zeta_2 <= 1/(6 sqrt2)`` for
 the printed right-hand side (or uses the unsimplified ``form="exact"``); the
 printed condition ``zeta_2 < 1/(3 sqrt2)`` is behind ``printed=True``.
 Erratum 1 (the L1 bound) enters through ``zeta_inf`` and ``M_zeta``, i.e. the
-``paper_l1`` switch of :func:`cslqr_lib.theory.gap.robustness_gap_details`.
+``paper_l1`` switch of :func:`cslqr_lib.sls.doubly_robust.robustness_gap_details`.
 
 The two suboptimality theorems return a :class:`Bound` whose ``value`` is
 ``math.inf`` when the result does not apply (``reason`` says why; the formula's
@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..validation import as_positive_int, check_type
-from .gap import GapDetails
+from ..sls.doubly_robust import GapDetails
 from ..sls.norms import hinf_norm
 from ..model.systems import LinearSystem
 
@@ -161,7 +161,7 @@ def fir_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None)
     """``M_zeta`` for the FIR theorem: (4.2) with the *modified* doubly robust sets of Appendix A.
 
     ``3 zeta_inf / (1 - 3 zeta_inf)`` in place of ``2 zeta_inf / (1 - 2 zeta_inf)``:
-    :func:`cslqr_lib.theory.gap.robustness_gap_details` with ``factor=3`` (exact FIR of length
+    :func:`cslqr_lib.sls.doubly_robust.robustness_gap_details` with ``factor=3`` (exact FIR of length
     ``L``, ``V = 0``).
 
     Parameters
@@ -182,7 +182,7 @@ def fir_gap_details(true_prob, uncertainty, L=30, paper_l1=False, phi_star=None)
     GapDetails
         ``M = inf`` when ``zeta_inf >= 1/3`` or the sets cannot be met.
     """
-    from .gap import robustness_gap_details
+    from ..sls.doubly_robust import robustness_gap_details
     return robustness_gap_details(true_prob, uncertainty, L, paper_l1, phi_star, factor=3)
 
 @dataclass

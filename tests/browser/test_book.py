@@ -50,8 +50,12 @@ def book():
         pytest.skip(reason)
     out = REPO / "_build" / "test" / "book"  # not _build/book: a reader's paper-scale build
     env = {**os.environ, "CSLQR_FAST": "1"}
+    # make test runs the notebooks once, under nbmake (--overwrite, in a copy): the book renders
+    # those executions instead of running every notebook a second time.
+    executed = os.environ.get("CSLQR_NOTEBOOKS_EXECUTED")
+    extra = ["--executed", executed] if executed else []
     proc = subprocess.run([sys.executable, str(REPO / "docs" / "build_book.py"), "--quiet",
-                           "--out", str(out)], cwd=REPO, env=env, capture_output=True,
+                           "--out", str(out), *extra], cwd=REPO, env=env, capture_output=True,
                           text=True, timeout=BUILD_TIMEOUT_S)
     log = "\n".join(line for line in (proc.stdout + proc.stderr).splitlines()
                     if KERNEL_NOISE not in line)

@@ -1,4 +1,4 @@
-"""The controllers of the finite-horizon warm start (:mod:`cslqr_lib.theory.warmstart`): the
+"""The controllers of the finite-horizon warm start (:mod:`cslqr_lib.sls.warmstart`): the
 time-varying disturbance feedback it designs, and the switch to the infinite-horizon controller
 after ``H`` steps."""
 import numpy as np

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..validation import check_type
-from .safety import SettingResult
+from cslqr_lib.validation import check_type
+from cslqr_lib.analysis.safety import SettingResult
 
 
 @dataclass

@@ -6,19 +6,19 @@ bound is unsafe.
 
 Each function returns numbers; the notebook prints and plots them and its folded check cells
 assert what its prose claims. The true systems are ``design + (Delta_A, Delta_B)`` with the
-errors of :func:`cslqr_lib.analysis.delta.vertex_errors` and random ones on the budget boundary.
+errors of :func:`cslqr_lib.analysis.model_errors.vertex_errors` and random ones on the budget boundary.
 """
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis import delta
+from ..analysis.model_errors import realised_norms, shifted, true_response, vertex_errors
 from ..analysis.closed_loop import closed_loop, responses
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty, sample_in_uncertainty
 from ..sls.synthesis import SynthesisResult, smallest_tau, synthesize
 from ..validation import as_rng, check_type
-from . import counterexample, erratum
+from ..theory import counterexample, erratum
 
 
 def _check(res):
@@ -45,7 +45,7 @@ def model_errors(res, n_random, rng=7):
     """
     _check(res)
     unc, centre = res.uncertainty, res.problem.system
-    errors = delta.vertex_errors(centre.n, centre.d, unc)
+    errors = vertex_errors(centre.n, centre.d, unc)
     rng = as_rng(rng)
     for _ in range(int(n_random)):
         s = sample_in_uncertainty(centre, unc, rng=rng)
@@ -74,8 +74,8 @@ def error_system_difference(res, Delta_A, Delta_B, T=60):
     float
     """
     _check(res)
-    px, pu = delta.true_response(res.phi_x, res.phi_u, res.V, Delta_A, Delta_B, int(T))
-    qx, qu = responses(res.controller(), delta.shifted(res.problem.system, Delta_A, Delta_B), int(T))
+    px, pu = true_response(res.phi_x, res.phi_u, res.V, Delta_A, Delta_B, int(T))
+    qx, qu = responses(res.controller(), shifted(res.problem.system, Delta_A, Delta_B), int(T))
     return float(max(np.abs(px - qx).max(), np.abs(pu - qu).max()))
 
 
@@ -114,8 +114,8 @@ def small_gain_check(res, errors):
     """
     _check(res)
     K, centre = res.controller(), res.problem.system
-    hinf = [delta.realised_norms(res.phi_x, res.phi_u, res.V, a, b)[1] for a, b in errors]
-    rho = [closed_loop(K, delta.shifted(centre, a, b)).spectral_radius for a, b in errors]
+    hinf = [realised_norms(res.phi_x, res.phi_u, res.V, a, b)[1] for a, b in errors]
+    rho = [closed_loop(K, shifted(centre, a, b)).spectral_radius for a, b in errors]
     return SmallGain(np.array(hinf), np.array(rho), float(res.gamma))
 
 
@@ -163,8 +163,8 @@ def tube_check(res, errors, n_original=40, T=300):
     _check(res)
     shrunk = counterexample.tightest_problem(res)
     centre = res.problem.system
-    m = [counterexample.margins(shrunk, delta.shifted(centre, a, b), T=T) for a, b in errors]
-    m0 = [counterexample.margins(res, delta.shifted(centre, a, b), T=T) for a, b in errors[:int(n_original)]]
+    m = [counterexample.margins(shrunk, shifted(centre, a, b), T=T) for a, b in errors]
+    m0 = [counterexample.margins(res, shifted(centre, a, b), T=T) for a, b in errors[:int(n_original)]]
     return TubeCheck((shrunk.problem.X.b, shrunk.problem.U.b), np.array([x.utilisation for x in m]),
                      np.array([x.tightening_used for x in m]), np.array([x.utilisation for x in m0]))
 

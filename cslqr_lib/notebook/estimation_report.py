@@ -2,15 +2,16 @@
 squares (5.2) on learning trajectories against Theorem 5.1's bound, the dependence on
 ``sigma_w / sigma_eta`` only, the error against that ratio for a static and a dynamic
 controller, and safety while learning on sampled true systems. The small-ball propositions and
-Corollary 5.2 are in :mod:`cslqr_lib.theory.sample_complexity_checks`.
+Corollary 5.2 are in :mod:`cslqr_lib.notebook.sample_complexity`.
 
 Each function returns numbers; the notebook prints and plots them
 (:mod:`cslqr_lib.plotting.bounds`) and its folded check cells assert what its prose claims.
 """
 from dataclasses import dataclass
 
-import control
 import numpy as np
+
+from ..analysis.closed_loop import lqr_gain  # noqa: F401 (notebook 05 calls estimation_report.lqr_gain)
 
 from ..errors import InfeasibleError
 from ..model.problem import ConstrainedLQR
@@ -164,26 +165,6 @@ class RatioScaling:
         """Log-log slope of each median curve over ``ratios >= fit_from``."""
         big = self.ratios >= self.fit_from
         return {k: es.loglog_slope(self.ratios[big], m[big]) for k, m in self.medians.items()}
-
-
-def lqr_gain(system, Q, R):
-    """The static LQR gain ``u = K x`` (``control.dlqr`` returns ``-K``).
-
-    Parameters
-    ----------
-    system : LinearSystem
-        The plant.
-    Q : array_like, shape (n, n)
-        State cost.
-    R : array_like, shape (d, d)
-        Input cost.
-
-    Returns
-    -------
-    numpy.ndarray, shape (d, n)
-    """
-    _check_system(system, "system")
-    return -np.asarray(control.dlqr(system.A, system.B, Q, R)[0])
 
 
 def ratio_scaling(true_system, controllers, ratios, sigma_w, n_trials, T, rng=7, fit_from=2.0):

@@ -3,7 +3,7 @@
 checkpoints). Every task seeds its own generator from ``(seed, index)``, so results do not
 depend on which worker ran it.
 
-* :func:`loop_trials`: :func:`~cslqr_lib.learning.loop.safe_learning_loop` over trials (the
+* :func:`loop_trials`: :func:`~cslqr_lib.learning.safe_loop.safe_learning_loop` over trials (the
   noise, excitation and bootstrap differ; the plant, problem and prior are fixed), each
   returning its :class:`~cslqr_lib.learning.history.LoopSummary`; :func:`stack` turns the list
   into arrays with a leading trial axis.
@@ -19,13 +19,13 @@ import numpy as np
 
 from ..model.systems import LinearSystem
 from ..runtime.sweep import sweep
-from ..theory.estimation import response_constants, simulate_batch, uniform_noise
-from ..theory.estimation_bounds import theorem_5_1_bound
+from ..analysis.batch import response_constants, simulate_batch, uniform_noise
+from .estimation_bounds import theorem_5_1_bound
 from ..validation import as_positive_int
-from .bootstrap import bootstrap_estimate, error_norms
-from .coverage_check import ALPHA, MARGIN, coverage_check
-from .history import LoopSummary
-from .loop import safe_learning_loop
+from ..learning.bootstrap import bootstrap_estimate, error_norms
+from ..learning.coverage_check import ALPHA, MARGIN, coverage_check
+from ..learning.history import LoopSummary
+from ..learning.safe_loop import safe_learning_loop
 
 
 def loop_trial(true_system, prob, prior, seed, index, options, history=False):
@@ -44,7 +44,7 @@ def loop_trial(true_system, prob, prior, seed, index, options, history=False):
     index : int
         Trial number.
     options : dict
-        Keyword arguments of :func:`~cslqr_lib.learning.loop.safe_learning_loop`.
+        Keyword arguments of :func:`~cslqr_lib.learning.safe_loop.safe_learning_loop`.
     history : bool
         Return the whole :class:`~cslqr_lib.learning.history.LearningHistory` instead.
 
@@ -83,7 +83,7 @@ def loop_trials(true_system, prob, prior, n_trials, seed=0, n_jobs=None, checkpo
         Return every trial's whole :class:`~cslqr_lib.learning.history.LearningHistory` (its
         ``summary()`` is the same), not only the summaries.
     **options
-        Keyword arguments of :func:`~cslqr_lib.learning.loop.safe_learning_loop` (``L``,
+        Keyword arguments of :func:`~cslqr_lib.learning.safe_loop.safe_learning_loop` (``L``,
         ``sigma_eta``, ``episodes``, ``T``, ``confidence``, ...).
 
     Returns

@@ -33,13 +33,13 @@ import numpy as np
 from ..errors import InfeasibleError, SearchInconclusiveError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
-from ..sls import constraints as cons
-from ..sls import loop
-from ..sls.diagnose import smallest_tau
-from ..sls.program import S_MAX, get_program
-from ..sls.search import minimise_over_tau
-from ..sls.solver import ProvenInfeasible
-from ..sls.synthesis import Design, synthesize
+from . import constraints as cons
+from . import loop
+from .diagnose import smallest_tau
+from .program import S_MAX, get_program
+from .search import minimise_over_tau
+from .solver import ProvenInfeasible
+from .synthesis import Design, synthesize
 from ..validation import as_positive_int, as_unit_interval, check_type
 
 GAMMA_MAX = 1 - 1 / S_MAX      # the same ceiling on gamma as the synthesis (s <= S_MAX)

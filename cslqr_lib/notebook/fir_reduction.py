@@ -10,10 +10,11 @@ assert what its prose claims.
 import time
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
-from ..analysis import delta, lmi
+from ..analysis import lmi
+
+from ..analysis import model_errors
 from ..analysis.closed_loop import lqr_cost, responses
 from ..model.polytope import Polytope
 from ..model.problem import ConstrainedLQR
@@ -80,7 +81,7 @@ def tail_demo(prob, uncertainty, Ls=(4, 6, 10, 15), L_fixed=6, gamma=0.6, tau=0.
              for L in Ls}
     res = synthesize(prob, L=L_fixed, uncertainty=uncertainty, gamma=gamma, tau=tau)
     n, d = prob.n, prob.d
-    px, pu = delta.true_response(res.phi_x, res.phi_u, res.V, np.zeros((n, n)), np.zeros((n, d)), T)
+    px, pu = model_errors.true_response(res.phi_x, res.phi_u, res.V, np.zeros((n, n)), np.zeros((n, d)), T)
     qx, qu = responses(res.controller(), prob.system, T)
     return TailDemo(tails, res, float(max(np.abs(px - qx).max(), np.abs(pu - qu).max())))
 
@@ -199,15 +200,12 @@ def hinf_sdp(res, uncertainty, n_grid=9, solver=None):
     _check_unc(uncertainty)
     check_type(res, "res", SynthesisResult)
     G = stack_taps(res.phi_x, res.phi_u, uncertainty.eps_A_2, uncertainty.eps_B_2)
-    h = cp.Variable(nonneg=True)
-    sdp = cp.Problem(cp.Minimize(h), lmi.hinf_lmi([cp.Constant(g) for g in G], h, G.shape[2]))
     t0 = time.perf_counter()
-    lmi.solve_checked(sdp, lmi.REFERENCE_CHAIN if solver is None else ((solver, {}),),
-                      what="the H-infinity SDP")
+    sdp_value = lmi.hinf_norm_lmi(G, solver)
     seconds = time.perf_counter() - t0
     lower, upper, omega = hinf_bounds(G)
     _, sig = sigma_on_grid(G, n_grid)
-    return HinfSDP(float(h.value), float(lower), float(upper), float(omega), float(sig.max()), seconds)
+    return HinfSDP(sdp_value, float(lower), float(upper), float(omega), float(sig.max()), seconds)
 
 
 @dataclass

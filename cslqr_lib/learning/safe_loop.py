@@ -73,7 +73,7 @@ from ..errors import DataError, InfeasibleError, SearchInconclusiveError, Solver
 from ..model.problem import ConstrainedLQR
 from ..model.systems import LinearSystem, Uncertainty
 from ..sls.synthesis import synthesize
-from ..theory.estimation import uniform_noise
+from ..analysis.batch import uniform_noise
 from ..validation import (MAX_EPISODES, MAX_FIR_LENGTH, MAX_STEPS, as_bool, as_nonneg,
                           as_positive_int, as_rng, check_type)
 from .bootstrap import min_transitions

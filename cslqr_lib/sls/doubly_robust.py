@@ -6,12 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sls import constraints as cons
+from . import constraints as cons
 from ..errors import SolverFailedError
-from ..sls.norms import hinf_norm, stack_taps
+from .norms import hinf_norm, stack_taps
 from ..model.problem import ConstrainedLQR
-from ..sls.solver import ProvenInfeasible
-from ..sls.synthesis import Design, SynthesisResult, synthesize
+from .solver import ProvenInfeasible
+from .synthesis import Design, SynthesisResult, synthesize
 from ..model.systems import Uncertainty
 from ..validation import MAX_FIR_LENGTH, as_bool, as_choice, as_positive_int, check_type
 

@@ -57,7 +57,7 @@ import numpy as np
 
 from ..validation import as_positive_int, as_vector, check_type
 from ..errors import InfeasibleError, SearchInconclusiveError
-from ..sls import rows, solver
+from . import rows, solver
 from ..model.problem import ConstrainedLQR, sqrt_psd
 from ..model.systems import Uncertainty
 from .warmstart_control import SwitchedController, WarmStartController
@@ -289,7 +289,7 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
     for it in range(1, max_iter + 1):
         P["beta"].value = beta * (1 - MARGIN)
         try:
-            solver.solve(prog.problem, chain=CHAIN, accept_inaccurate=True)
+            solver.solve(prog.problem, chain=solver.WARM_START_CHAIN, accept_inaccurate=True)
         except solver.ProvenInfeasible:
             reason = "the robust state/input constraints cannot be met with the current tube"
             break
@@ -310,14 +310,6 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
             f"(eps_inf = {eA:g}, {eB:g}); no certified design was found (the tube iteration is "
             "not a proof that none exists); reduce ||x0|| or eps, raise H or the terminal radius")
     return best
-
-
-# The warm start's chain: shorter Clarabel steps first (the default steps stall on this program),
-# then other regularisation, then SCS. Inaccurate answers are accepted because every design is
-# certified in numpy afterwards (:func:`certify`).
-CHAIN = (("CLARABEL", dict(max_step_fraction=0.9)),
-         ("CLARABEL", dict(static_regularization_constant=1e-7)),
-         ("SCS", dict(eps_abs=1e-7, eps_rel=1e-7, max_iters=100000)))
 
 
 def tightest_tube(phi_x, phi_u, x0, sigma_w, eps_A_inf, eps_B_inf):

@@ -9,11 +9,10 @@ Responses follow errata.md, conventions: ``phi[0] = Phi(1)``, ``x_k = Phi(k+1) x
 """
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from ..analysis.bruteforce import vertex_worst_case
-from ..analysis.closed_loop import lqr_cost, responses, true_cost
+from ..analysis.closed_loop import lqr_gain, lqr_cost, responses, true_cost
 from ..analysis.simulate import simulate
 from ..analysis.tube import worst_case_disturbance, worst_case_tube
 from ..model.problem import ConstrainedLQR
@@ -66,7 +65,7 @@ def static_gain_responses(prob, n_taps=30):
     """
     _check_prob(prob)
     sys_ = prob.system
-    K = -np.asarray(control.dlqr(sys_.A, sys_.B, prob.Q, prob.R)[0])
+    K = lqr_gain(sys_, prob.Q, prob.R)
     phi_x, phi_u = responses(K, sys_, int(n_taps))
     Acl = sys_.A + sys_.B @ K
     powers = np.array([np.linalg.matrix_power(Acl, t) for t in range(int(n_taps))])

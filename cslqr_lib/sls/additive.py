@@ -26,7 +26,7 @@ import numpy as np
 from ..validation import as_nonneg, check_type
 from ..errors import InfeasibleError, SearchInconclusiveError
 from ..model.problem import ConstrainedLQR
-from ..sls.synthesis import smallest_tau, synthesize
+from .synthesis import smallest_tau, synthesize
 from ..model.systems import Uncertainty
 
 

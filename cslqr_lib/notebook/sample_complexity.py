@@ -13,8 +13,8 @@ import numpy as np
 from ..model.problem import ConstrainedLQR
 from ..sls.synthesis import synthesize
 from ..validation import as_rng, check_type
-from . import bounds as bd
-from .gap import robustness_gap
+from ..theory import bounds as bd
+from ..sls.doubly_robust import robustness_gap
 
 
 @dataclass

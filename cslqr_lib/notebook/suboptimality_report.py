@@ -15,8 +15,8 @@ import numpy as np
 from ..analysis.closed_loop import true_cost
 from ..model.systems import Uncertainty, perturb
 from ..sls.synthesis import synthesize
-from . import bounds as bd
-from .suboptimality import Experiment
+from ..theory import bounds as bd
+from ..theory.suboptimality import Experiment
 
 SQRT2 = math.sqrt(2.0)
 

@@ -19,10 +19,10 @@ turn out infeasible are part of the grid: the report counts them.
 """
 import numpy as np
 
-from ..model import section6
-from ..model.plants import random_plant
-from ..validation import as_positive_int
-from .safety import SafetySetting
+from cslqr_lib.model import section6
+from cslqr_lib.model.plants import random_plant
+from cslqr_lib.validation import as_positive_int
+from cslqr_lib.analysis.safety import SafetySetting
 
 PLANT3_A = np.array([[1.01, 0.1, 0.0], [0.0, 0.98, 0.1], [0.05, 0.0, 0.95]])
 PLANT3_B = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])

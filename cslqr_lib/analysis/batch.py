@@ -1,0 +1,203 @@
+"""Many closed-loop trajectories at once, and what a given closed loop can do: bounded uniform
+noise (Section 5), the batched simulation of ``u = K x + eta`` (5.1), the decay constants
+``C_x, C_u, rho`` of the closed loop's responses (Theorem 5.1), and the exact worst case of the
+constraints over all bounded disturbances and excitations.
+
+These are analysis primitives: the learning loop (:mod:`cslqr_lib.learning`), the safety checks
+(:mod:`cslqr_lib.analysis.safety`) and the experiments of Section 5
+(:mod:`cslqr_lib.theory.estimation`) all use them. Trials are simulated together through the
+closed-loop realisation of :mod:`cslqr_lib.analysis.closed_loop` (one matrix product per time
+step for all trials).
+"""
+import math
+
+import numpy as np
+
+from ..validation import as_nonneg, as_rng, as_vector, check_type
+from ..model.polytope import Polytope
+from ..model.systems import LinearSystem
+from .closed_loop import closed_loop, impulse_with_tail, responses
+
+
+def uniform_noise(rng, shape, bound):
+    """I.i.d. coordinates uniform on ``[-bound, bound]``: the bounded noise of Section 5.
+
+    Zero mean, ``E x^2 = bound^2/3``, ``E x^4 / (E x^2)^2 = 9/5``.
+
+    Parameters
+    ----------
+    rng : int, numpy.random.Generator or None
+        Seed or generator.
+    shape : tuple of int
+        Output shape.
+    bound : float
+        Half-width.
+
+    Returns
+    -------
+    numpy.ndarray, shape ``shape``
+    """
+    bound = as_nonneg(bound, "bound")
+    return as_rng(rng).uniform(-bound, bound, size=shape)
+
+
+def simulate_batch(system, controller, x0, w, eta=None):
+    """Simulate many trials of ``x+ = A x + B u + w``, ``u = K x + eta`` (5.1) at once.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The plant, e.g. the true system.
+    controller : SLSController, SynthesisResult or array_like, shape (d, n)
+        The ``K`` of (5.1), or a static gain; its state starts at 0.
+    x0 : array_like, shape (n,)
+        Initial condition.
+    w : array_like, shape (N, T, n)
+        Disturbances.
+    eta : array_like, shape (N, T, d), or None
+        Excitation.
+
+    Returns
+    -------
+    x : numpy.ndarray, shape (N, T + 1, n)
+        States (same as :func:`cslqr_lib.simulate` trial by trial).
+    u : numpy.ndarray, shape (N, T, d)
+        Inputs.
+    """
+    check_type(system, "system", LinearSystem)
+    n, d = system.n, system.d
+    x0 = as_vector(x0, "x0", n)
+    w = np.asarray(w, dtype=float)
+    if w.ndim != 3 or w.shape[2] != n:
+        raise ValueError(f"w must have shape (N, T, {n}), got {w.shape}")
+    N, T, _ = w.shape
+    eta = np.zeros((N, T, d)) if eta is None else np.asarray(eta, dtype=float)
+    if eta.shape != (N, T, d):
+        raise ValueError(f"eta must have shape {(N, T, d)}, got {eta.shape}")
+    cl = closed_loop(controller, system)
+    s = np.zeros((N, cl.A_cl.shape[0]))
+    s[:, :n] = x0
+    x = np.empty((N, T + 1, n))
+    u = np.empty((N, T, d))
+    x[:, 0] = x0
+    AT, BwT, BeT, CuT = cl.A_cl.T, cl.B_w.T, cl.B_eta.T, cl.C_u.T
+    for k in range(T):
+        u[:, k] = s @ CuT + eta[:, k]
+        s = s @ AT + w[:, k] @ BwT + eta[:, k] @ BeT
+        x[:, k + 1] = s[:, :n]
+    return x, u
+
+
+def response_constants(controller, system, rho=None, n_taps=2000):
+    """``C_x, C_u, rho`` of Theorem 5.1 for the responses of ``controller`` on ``system``.
+
+    ``Phi_x in (1/z) RH_inf(C_x, rho)``, i.e. ``||Phi_x(k)||_2 <= C_x rho^(k-1)``.
+    ``rho`` defaults to ``(1 + r)/2`` with ``r`` the closed-loop spectral radius (the recipe of
+    Lemma A.4); then ``C = max_k ||Phi(k)||_2 / rho^(k-1)`` over ``n_taps`` taps (decayed by then).
+
+    Parameters
+    ----------
+    controller : SLSController, SynthesisResult or array_like, shape (d, n)
+        The ``K`` of (5.1).
+    system : LinearSystem
+        The plant.
+    rho : float or None
+        Decay rate in ``(r, 1)``.
+    n_taps : int
+        Taps examined.
+
+    Returns
+    -------
+    dict
+        ``C_x``, ``C_u``, ``rho``, ``spectral_radius``.
+    """
+    r = closed_loop(controller, system).spectral_radius
+    if r >= 1:
+        raise ValueError(f"the closed loop is unstable (spectral radius {r:.4g}); "
+                         "Theorem 5.1 needs a stabilising K")
+    rho = (1 + r) / 2 if rho is None else float(rho)
+    if not r < rho < 1:
+        raise ValueError(f"rho must lie in (spectral radius {r:.4g}, 1), got {rho!r}")
+    phi_x, phi_u = responses(controller, system, n_taps)
+    return dict(C_x=_decay_constant(phi_x, rho), C_u=_decay_constant(phi_u, rho), rho=rho,
+                spectral_radius=r)
+
+
+def _decay_constant(taps, rho):
+    """``max_k ||taps[k]||_2 / rho^k``, computed in log space (``rho^-k`` overflows for fast
+    loops), over the taps above round-off (``1e-12`` of the largest): a finite response, such as
+    an exact FIR closed loop, leaves taps of order ``1e-16`` that are zero, not a slow decay."""
+    norms = np.linalg.norm(taps, 2, axis=(1, 2))
+    k = np.flatnonzero(norms > 1e-12 * norms.max())
+    if k.size == 0:
+        return 0.0
+    return float(np.exp(np.max(np.log(norms[k]) - k * math.log(rho))))
+
+
+def worst_case_peaks(controller, system, X, U, x0, sigma_w, sigma_eta, tol=1e-10):
+    """Exact worst case of ``F_x x_k`` and ``F_u u_k`` over all bounded ``w`` and ``eta``.
+
+    Over *all* ``||w_k||_inf <= sigma_w``, ``||eta_k||_inf <= sigma_eta``, for ``controller``
+    on ``system`` (Proposition 2.1's formula applied to the true closed loop, inputs ``w`` and
+    ``eta``). The sums over the infinite past are truncated where ``||A_cl^N|| <= tol`` and the
+    omitted part is bounded and added. Requires ``b > 0`` and a stable closed loop.
+
+    Parameters
+    ----------
+    controller : SLSController, SynthesisResult or array_like, shape (d, n)
+        The controller, or a static gain.
+    system : LinearSystem
+        The plant.
+    X : Polytope
+        State constraint set.
+    U : Polytope
+        Input constraint set.
+    x0 : array_like, shape (n,)
+        Initial condition.
+    sigma_w : float
+        Bound on ``||w_k||_inf``.
+    sigma_eta : float
+        Bound on ``||eta_k||_inf``.
+    tol : float
+        Truncation tolerance.
+
+    Returns
+    -------
+    state_ratio : float
+        ``max_{k, j} (worst F_j x_k) / b_j`` (<= 1 means no disturbance sequence can violate
+        the constraint on this system).
+    input_ratio : float
+        The same for ``u``.
+    """
+    for name, P in (("X", X), ("U", U)):
+        check_type(P, name, Polytope)
+        if np.any(P.b <= 0):
+            raise ValueError(f"{name}.b must be positive (the origin inside {name}) for ratios")
+    cl = closed_loop(controller, system)
+    if not cl.is_stable:
+        return math.inf, math.inf
+    n, d = system.n, system.d
+    x0 = as_vector(x0, "x0", n)
+    Bin = np.hstack([sigma_w * cl.B_w, sigma_eta * cl.B_eta])     # scaled inputs (w, eta)
+    ratios = []
+    for F, b, C, D in ((X.F, X.b, cl.C_x, np.zeros((n, n + d))),
+                       (U.F, U.b, cl.C_u, np.hstack([np.zeros((d, n)), sigma_eta * np.eye(d)]))):
+        taps, _, tail = impulse_with_tail(cl.A_cl, Bin, F @ C, F @ D, tol)
+        # taps[0]: direct term at lag 0; taps[t] = F C A^(t-1) Bin: lag t, t = 1..N.
+        N = taps.shape[0] - 1
+        noise = np.cumsum(np.abs(taps).sum(axis=2), axis=0)        # (N + 1, rows), k = 0..N
+        s0 = np.zeros(cl.A_cl.shape[0])
+        s0[:n] = x0
+        P, x0_part, sum_P = F @ C, [], 0.0                        # P = F C A^k
+        for _ in range(N + 1):
+            x0_part.append(P @ s0)
+            sum_P += np.linalg.norm(P, np.inf) if len(x0_part) <= N else 0.0
+            P = P @ cl.A_cl
+        vals = np.array(x0_part) + noise                            # worst F_j (.)_k, k = 0..N
+        # k > N: |F C A^k s0| <= ||A^(N+1) s0||_inf sum_m ||F C A^m||_inf (geometric in blocks of N).
+        AN = np.linalg.matrix_power(cl.A_cl, N)
+        a = np.linalg.norm(AN, np.inf)
+        rem = np.abs(AN @ cl.A_cl @ s0).max() * sum_P / (1 - a) if a < 1 else math.inf
+        later = noise[-1] + tail + rem
+        ratios.append(float(max(np.max(vals / b), np.max(later / b))))
+    return ratios[0], ratios[1]
