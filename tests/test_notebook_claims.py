@@ -26,7 +26,7 @@ from cslqr_lib.theory.suboptimality import Experiment
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
 THIN = ["01_sls_parametrisation", "02_robust_constraint_tightening", "03_fir_reduction",
-        "04_suboptimality_bounds", "05_estimation_theorem"]
+        "04_suboptimality_bounds", "05_estimation_theorem", "07_additive_vs_system_response"]
 MAX_CODE_LINES = 40
 
 
@@ -304,3 +304,22 @@ def test_05_rate_at_paper_scale(learning):
     Ts = np.unique(np.logspace(2, 4, 9).astype(int))
     rate = lc.rate_check(true, K, Ts, 0.1, 0.1, n_trials=400, rng=0)
     assert -0.6 <= rate.result.slope() <= -0.4 and rate.ratio.max() < 1
+
+
+# ----------------------------------------------------------------------------- 07
+def test_07_each_reduction_wins_somewhere():
+    """Notebook 07: at x0 = (2, 0) in the box 8 only the additive reduction (B.1) is feasible
+    (sigma_w~ = 0.1 + 0.02 * 8 + 0.02 * 4 = 0.34), Proposition B.2 says so at the smallest tau,
+    and its controller is safe on sampled true systems (Theorem B.1); in the box 2 from the
+    origin only (3.6) is feasible and B.2 says that too."""
+    from cslqr_lib.notebook import additive_report as report
+    off = report.setting(8.0, [2.0, 0.0])
+    displaced = report.duel(off, 15)
+    assert displaced.sls is None and displaced.sls_error.proof
+    assert displaced.additive.sigma_w_eff == pytest.approx(0.34, abs=1e-12)
+    assert displaced.switch.additive_preferred
+    b1 = report.theorem_b1_check(off, displaced.additive, n_systems=6, n_simulated=2, runs=5)
+    assert (b1.peaks <= 1.0).all() and b1.largest_state <= 8.0 and b1.largest_input <= 4.0
+    small = report.duel(report.setting(2.0, [0.0, 0.0]), 15)
+    assert small.additive is None and small.additive_error.proof
+    assert small.sls is not None and not small.switch.additive_preferred
