@@ -63,6 +63,8 @@ def test_static_lqr_gain_cost_equals_dare(true_prob):
     J = clp.true_cost(-K, true_prob.system, Q, R)
     assert J == pytest.approx(clp.lqr_cost(true_prob.system, Q, R), rel=1e-9)
     assert J < cl.synthesize(true_prob, 30).cost      # FIR optimum is an upper bound on J*
+    # the library's own gain (u = K x, from the DARE) is python-control's with the sign turned
+    np.testing.assert_allclose(clp.lqr_gain(true_prob.system, Q, R), -K, atol=1e-9)
 
 
 def test_unstable_closed_loop_costs_inf(true_prob):

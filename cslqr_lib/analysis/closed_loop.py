@@ -312,10 +312,14 @@ def lqr_cost(system, Q, R):
     -------
     float
     """
+    return float(np.sqrt(np.trace(_dare(system, Q, R)[0])))
+
+
+def _dare(system, Q, R):
+    """``(P, R)``: the stabilising solution of the discrete Riccati equation, and ``R`` checked."""
     Q = as_matrix(Q, "Q", (system.n, system.n))
     R = as_matrix(R, "R", (system.d, system.d))
-    P = solve_discrete_are(system.A, system.B, Q, R)
-    return float(np.sqrt(np.trace(P)))
+    return solve_discrete_are(system.A, system.B, Q, R), R
 
 
 def lqr_gain(system, Q, R):
@@ -335,8 +339,6 @@ def lqr_gain(system, Q, R):
     -------
     numpy.ndarray, shape (d, n)
     """
-    Q = as_matrix(Q, "Q", (system.n, system.n))
-    R = as_matrix(R, "R", (system.d, system.d))
+    P, R = _dare(system, Q, R)
     A, B = system.A, system.B
-    P = solve_discrete_are(A, B, Q, R)
     return -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
