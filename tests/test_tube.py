@@ -3,8 +3,9 @@ import numpy as np
 import pytest
 
 import cslqr_lib as cl
-from cslqr_lib.analysis import bruteforce, tube
+from cslqr_lib.analysis import bruteforce, closed_loop, tube
 from cslqr_lib.sls.constraints import tightening, worst_case_values
+from cslqr_lib.sls.loop import FEAS_TOL, V_TOL
 
 
 @pytest.fixture(scope="module")
@@ -60,14 +61,24 @@ def test_worst_case_disturbance_attains_the_bound(nominal):
     K = nominal.controller()
     F = prob.X.F
     tb = tube.worst_case_tube(nominal.phi_x, prob.x0, prob.sigma_w, F=F, horizon=12)
+    # V = 0 to the engine's check (V_TOL), not to the solver's last digit: beyond L the closed loop
+    # is Phi (I - z^-L V)^-1, Phi(L + t) = Phi(t) V, so at k >= L the simulation may differ from
+    # the tube by what those taps add (dev, of the size of V).
+    L = nominal.L
+    assert np.abs(nominal.V).max() <= V_TOL + FEAS_TOL
+    px, _ = closed_loop.responses(K, prob.system, 13)
+    np.testing.assert_allclose(px[L:], nominal.phi_x[:13 - L] @ nominal.V, atol=1e-12)
+    Ft = np.einsum("jn,tnm->tjm", F, px[L:])
+    dev = prob.sigma_w * np.abs(Ft).sum(axis=(0, 2)).max() + np.abs(Ft @ prob.x0).max()
     for j, k in ((0, 7), (3, 12), (1, 3)):
+        tol = 1e-10 + (dev if k >= L else 0.0)
         w = tube.worst_case_disturbance(nominal.phi_x, F[j], k, prob.sigma_w)
         traj = cl.simulate(prob.system, K, prob.x0, w)
-        assert F[j] @ traj.x[k] == pytest.approx(tb.upper[k, j], abs=1e-10)
+        assert F[j] @ traj.x[k] == pytest.approx(tb.upper[k, j], abs=tol)
         assert np.all(np.abs(w) <= prob.sigma_w)
         w_min = tube.worst_case_disturbance(nominal.phi_x, F[j], k, prob.sigma_w, maximise=False)
         traj = cl.simulate(prob.system, K, prob.x0, w_min)
-        assert F[j] @ traj.x[k] == pytest.approx(tb.lower[k, j], abs=1e-10)
+        assert F[j] @ traj.x[k] == pytest.approx(tb.lower[k, j], abs=tol)
 
 
 def test_tightening_factor_is_the_papers():
