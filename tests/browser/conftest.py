@@ -24,7 +24,7 @@ import pytest
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
-MARKER = "cslqr_lib.notebook."  # a notebook whose source imports from here is a widget notebook
+MARKER = r"cslqr_lib\.notebook\.\w+_widget\b"  # a notebook importing a widget class is a widget notebook
 CHROMIUM = os.environ.get("CSLQR_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
@@ -38,7 +38,7 @@ SCREENSHOTS = []      # paths saved this session, listed in the terminal summary
 def widget_notebooks():
     """The toy fixtures, then every notebooks/*.ipynb whose source contains MARKER."""
     real = [p for p in sorted((REPO / "notebooks").glob("*.ipynb"))
-            if MARKER in p.read_text(encoding="utf-8")]
+            if re.search(MARKER, p.read_text(encoding="utf-8"))]
     return sorted((HERE / "fixtures").glob("*.ipynb")) + real
 
 

@@ -27,7 +27,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "docs" / "_ext"))
 from cslqr_book import api as book_api  # noqa: E402  (the module walk the API pages come from)
 
-WIDGET_MARKER = "cslqr_lib.notebook"
+WIDGET_MARKER = r"cslqr_lib\.notebook\.\w+_widget\b"   # a notebook importing a widget class
 BUILD_TIMEOUT_S = 1800  # fast mode executes every notebook once (about as long as nbmake)
 SCREENSHOT_DIR = Path(os.environ.get("CSLQR_SCREENSHOT_DIR",
                                      REPO / "test-artifacts" / "screenshots")).resolve()
@@ -290,7 +290,7 @@ def test_nothing_is_fetched_from_the_network(site):
 
 @pytest.mark.browser
 def test_widget_notebooks_show_the_figure_and_the_live_kernel_note(site):
-    widget_nbs = [nb for nb in NOTEBOOKS if WIDGET_MARKER in nb.read_text(encoding="utf-8")]
+    widget_nbs = [nb for nb in NOTEBOOKS if re.search(WIDGET_MARKER, nb.read_text(encoding="utf-8"))]
     assert widget_nbs, "no widget notebook found: the marker may have changed"
     for nb in widget_nbs:
         widgets = site.pages[f"notebooks/{nb.stem}.html"]["widgets"]

@@ -8,7 +8,9 @@ import json
 import re
 from pathlib import Path
 
-WIDGET_MARKER = "cslqr_lib.notebook"  # a notebook whose source mentions this is a widget notebook
+# A notebook whose source imports a widget class (cslqr_lib/notebook/*_widget.py) is a widget
+# notebook; the notebooks' back ends live in cslqr_lib/notebook/ too and do not count.
+WIDGET_MARKER = r"cslqr_lib\.notebook\.\w+_widget\b"
 DOCS_FIRST = ("errata", "architecture")  # docs/*.md in this order, then the others by name
 
 

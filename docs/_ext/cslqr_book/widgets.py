@@ -159,7 +159,7 @@ def draw_static(app, doctree):
     state = _widget_state(env, docname)
     source = Path(env.doc2path(docname)).read_text(encoding="utf-8")
     views = list(_view_bundles(doctree))
-    if WIDGET_MARKER in source and not views:
+    if re.search(WIDGET_MARKER, source) and not views:
         LOGGER.warning(f"widget notebook {docname} displayed no widget: the book shows no "
                        f"figure for its sliders", location=docname)
     for bundle, model_id in views:
@@ -171,7 +171,7 @@ def draw_static(app, doctree):
             bundle.parent.remove(bundle)
             continue
         display_only = "cslqr-static-display" in box["classes"]     # a progress bar: text
-        if not figures and not display_only and WIDGET_MARKER in source:
+        if not figures and not display_only and re.search(WIDGET_MARKER, source):
             LOGGER.warning(f"the widget {model_id} shows no figure at its default values",
                            location=bundle)
         bundle.replace_self(box)
