@@ -56,6 +56,7 @@ def test_notebook_is_thin(stem):
 @pytest.mark.parametrize("path", sorted(NOTEBOOKS.glob("*.ipynb")), ids=lambda p: p.stem)
 def test_notebook_committed_clean(path):
     for c in json.loads(path.read_text(encoding="utf-8"))["cells"]:
+        assert "id" in c, f"{path.name}: a cell without an id (nbformat 4.5 requires one)"
         if c["cell_type"] == "code":
             assert c["outputs"] == [] and c["execution_count"] is None, f"{path.name} has outputs"
             tags = c.get("metadata", {}).get("tags", [])
