@@ -34,24 +34,71 @@ class Polytope:
 
     @classmethod
     def box(cls, dim, radius):
-        """The box ``{x : ||x||_inf <= radius}`` in ``R^dim``.
+        """The box ``{x : |x_i| <= r_i, i = 1..dim}`` in ``R^dim``, the sets of Section 6.
 
         Parameters
         ----------
         dim : int
             Dimension, in ``[1, MAX_DIM]`` (:data:`cslqr_lib.validation.MAX_DIM`).
-        radius : float
-            Radius, ``> 0``.
+        radius : float or array_like, shape (dim,)
+            One radius for every coordinate (``||x||_inf <= radius``), or one per coordinate;
+            each finite and ``> 0``.
 
         Returns
         -------
         Polytope
-            With ``F = [I; -I]`` and ``b = radius``.
+            With ``F = [I; -I]`` and ``b = [r; r]``.
+
+        Raises
+        ------
+        TypeError, ValueError
+            For a non-numeric radius, one of another length than ``dim``, or a radius that is
+            not finite and positive (the message names the coordinate).
         """
         dim = as_positive_int(dim, "dim", MAX_DIM)
-        radius = as_positive(radius, "radius")
+        if np.ndim(radius) == 0:
+            r = np.full(dim, as_positive(radius, "radius"))
+        else:
+            r = as_vector(radius, "radius", dim)
+            _check_positive(r, "radius")
+        return cls.interval(-r, r)
+
+    @classmethod
+    def interval(cls, lower, upper):
+        """The interval box ``{x : lower <= x <= upper}``.
+
+        Parameters
+        ----------
+        lower, upper : array_like, shape (n,)
+            Finite bounds with ``lower_i < upper_i`` (the box need not contain the origin, but
+            the constraint tightening of (3.6) needs ``b > 0`` to leave room for any
+            disturbance, i.e. ``lower < 0 < upper``).
+
+        Returns
+        -------
+        Polytope
+            With ``F = [I; -I]`` and ``b = [upper; -lower]``.
+
+        Raises
+        ------
+        TypeError, ValueError
+            For bad shapes, non-finite bounds, or an empty coordinate (``lower_i >= upper_i``).
+        """
+        lower, upper = as_vector(lower, "lower"), as_vector(upper, "upper")
+        if lower.size != upper.size:
+            raise ValueError(f"lower and upper must have the same length (one bound per "
+                             f"coordinate), got {lower.size} and {upper.size}")
+        if lower.size > MAX_DIM:
+            raise ValueError(f"lower must have at most MAX_DIM = {MAX_DIM} entries, got "
+                             f"{lower.size}")
+        empty = np.flatnonzero(lower >= upper)
+        if empty.size:
+            i = int(empty[0])
+            raise ValueError(f"lower[{i}] = {lower[i]!r} is not below upper[{i}] = {upper[i]!r}: "
+                             f"the box would be empty; give lower < upper in every coordinate")
+        dim = lower.size
         F = np.vstack([np.eye(dim), -np.eye(dim)])
-        return cls(F, np.full(2 * dim, radius))
+        return cls(F, np.concatenate([upper, -lower]))
 
     @property
     def dim(self):
@@ -114,3 +161,12 @@ class Polytope:
                     raise ValueError(f"could not compute the radius of the polytope: {sol.message}")
                 r = max(r, -sol.fun)
         return r
+
+
+def _check_positive(r, name):
+    """Raise ValueError naming the first coordinate of ``r`` that is not ``> 0``."""
+    bad = np.flatnonzero(~(r > 0))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"{name}[{i}] = {r[i]!r} must be > 0 (a box needs a positive radius in "
+                         f"every coordinate)")
