@@ -115,6 +115,18 @@ def test_final_controller_beats_the_first(loops, plant):
         assert np.all(h.true_costs() <= h.bounds())
 
 
+@pytest.mark.parametrize("plant", ["di", "plant3"])
+def test_no_controller_beats_j_star(loops, plant):
+    """J* is the certified lower end of the bracket of the constrained optimum
+    (cslqr_lib.sls.optimum): every controller the loop ran meets the constraints on the true
+    system (test above), so none may cost less, with or without its excitation."""
+    true, prob, prior, hists = loops[plant]
+    for h in hists:
+        assert np.all(np.isfinite(h.optimal_costs()))
+        assert np.all(h.true_costs() >= h.optimal_costs() * (1 - 1e-9))
+        assert np.all(h.running_costs() >= h.true_costs() * (1 - 1e-12))
+
+
 def test_history_interface(loops):
     true, prob, prior, hists = loops["di"]
     h = hists[0]

@@ -33,6 +33,7 @@ from ..errors import InfeasibleError, SolverFailedError
 from ..model.polytope import Polytope
 from ..model.problem import sqrt_psd
 from ..model.systems import LinearSystem
+from ..sls.optimum import constrained_optimum
 from ..sls.synthesis import synthesize
 from .bootstrap import error_norms
 
@@ -194,7 +195,7 @@ class Evaluation:
         ``true_cost`` for an unexcited controller.
     optimal_cost : float or None
         ``J*``: the optimal constrained cost on the true system from the plant state where the
-        run started (Proposition 2.1 as an exact FIR problem of length ``L_star``, without
+        run started (the certified lower end of the bracket of :func:`optimal_cost`, without
         excitation), the same state as the worst case, so that the suboptimality compares like
         with like also for a controller kept running from an earlier design; None when that
         problem is infeasible.
@@ -250,9 +251,13 @@ class Evaluation:
         return self.true_cost / self.optimal_cost - 1.0
 
 
-def optimal_cost(prob, true_system, x0, L_star):
-    """``J*`` of Proposition 2.1 on the true system from ``x0`` (exact FIR problem of length
-    ``L_star``, an inner approximation of the infinite-horizon optimum: take it long).
+def optimal_cost(prob, true_system, x0, L_star, exact_fir=False):
+    """``J*`` of Proposition 2.1 on the true system from ``x0``: the certified lower end of the
+    bracket ``lower <= J* <= upper`` of :func:`cslqr_lib.sls.optimum.constrained_optimum`, whose
+    horizon starts at ``L_star`` and doubles until the relative gap is below
+    :data:`cslqr_lib.sls.optimum.RTOL`. No controller that meets the constraints on the true
+    system costs less, so a suboptimality against it is never understated (and overstated by at
+    most that gap).
 
     Parameters
     ----------
@@ -263,15 +268,22 @@ def optimal_cost(prob, true_system, x0, L_star):
     x0 : ndarray, shape (n,)
         The plant state where the run starts.
     L_star : int
-        FIR length.
+        First horizon of the bracket (or the FIR length with ``exact_fir``).
+    exact_fir : bool
+        The earlier value: Proposition 2.1 as an exact FIR problem of length ``L_star``
+        (``V = 0``), an *inner* approximation that can lie far above ``J*`` (or be infeasible)
+        on weakly controllable plants at any affordable ``L_star``.
 
     Returns
     -------
     float or None
         None when the problem is infeasible or no solver certifies it.
     """
+    p = prob.replace(system=true_system, x0=x0)
     try:
-        return float(synthesize(prob.replace(system=true_system, x0=x0), L_star).cost)
+        if exact_fir:
+            return float(synthesize(p, L_star).cost)
+        return float(constrained_optimum(p, L=L_star).value)
     except (InfeasibleError, SolverFailedError):
         return None
 

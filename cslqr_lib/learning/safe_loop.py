@@ -236,9 +236,10 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
         Record what each controller does on the true system
         (:class:`~cslqr_lib.learning.evaluation.Evaluation`).
     L_star : int or None
-        FIR length of the optimal constrained cost ``J*`` on the true system that the
-        evaluation compares with (default ``max(4 L, 60)``: long, since an FIR ``J*`` is an
-        inner approximation).
+        First horizon of the certified bracket of the optimal constrained cost ``J*`` on the
+        true system that the evaluation compares with (default ``max(4 L, 60)``;
+        :func:`cslqr_lib.learning.evaluation.optimal_cost`: the horizon doubles until the
+        bracket closes).
     redesign_unchanged : bool
         Re-synthesise at the current state even when the estimate and the budget did not change
         (False: the running controller, designed with the full ``sigma_eta`` on the same model,
