@@ -106,7 +106,8 @@ class Uncertainty:
 
     @property
     def is_zero(self):
-        """Whether every budget is 0 (the nominal problem)."""
+        """Whether every budget is 0 (then (3.6) is at its limit eps -> 0; the exact FIR nominal
+        problem is ``synthesize(prob, L)`` without an uncertainty)."""
         return max(self.eps_A_2, self.eps_B_2, self.eps_A_inf, self.eps_B_inf) == 0.0
 
 

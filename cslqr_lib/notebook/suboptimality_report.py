@@ -14,6 +14,7 @@ import numpy as np
 
 from ..analysis.closed_loop import true_cost
 from ..model.systems import Uncertainty, perturb
+from ..sls.optimum import constrained_optimum
 from ..sls.synthesis import synthesize
 from ..theory import bounds as bd
 from ..theory.suboptimality import Experiment
@@ -41,6 +42,9 @@ class StarCosts:
         The shorter FIR length.
     short : float
         The nominal FIR optimum at ``short_L``.
+    bracket : ConstrainedOptimum
+        The certified bracket ``lower <= J_star <= upper`` of
+        :func:`cslqr_lib.sls.optimum.constrained_optimum` (first horizon ``short_L``).
     """
 
     lyapunov: float
@@ -49,6 +53,7 @@ class StarCosts:
     lqr: float
     short_L: int
     short: float
+    bracket: object = None
 
 
 def star_costs(exp, short_L=15):
@@ -70,7 +75,7 @@ def star_costs(exp, short_L=15):
     return StarCosts(true_cost(exp.star, tp.system, tp.Q, tp.R, method="lyapunov"),
                      true_cost(exp.star, tp.system, tp.Q, tp.R, method="impulse"),
                      float(exp.star.cost), float(exp.J_lqr), int(short_L),
-                     float(synthesize(tp, short_L).cost))
+                     float(synthesize(tp, short_L).cost), constrained_optimum(tp, L=short_L))
 
 
 @dataclass

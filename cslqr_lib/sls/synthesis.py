@@ -268,17 +268,12 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
     """Synthesise a constraint-satisfying controller.
 
     * ``uncertainty=None``: Proposition 2.1 on ``prob.system`` as an exact FIR problem of
-      length ``L`` (tail ``V = 0``): the response must reach zero in ``L`` steps, an inner
-      approximation (what Figure 2c's ``Phi*`` and the doubly robust (4.2) use).
+      length ``L`` (tail ``V = 0``: an inner approximation; Figure 2c's ``Phi*``, (4.2)).
     * With ``uncertainty``: the robust FIR problem (3.6) with tail ``V``; ``gamma`` and ``tau``
-      fixed when given, otherwise ``min J/(1-gamma)`` over both, (4.1) (module docstring).
-      A zero budget (``Uncertainty.uniform(0)``) is (3.6) at ``eps = 0``, its limit as
-      ``eps -> 0``: the tail ``V`` stays free, with ``||V||_2 <= gamma`` and
-      ``||V||_inf <= tau`` paying for it through ``J/(1-gamma)`` and the tightening
-      ``tau/(1-tau) max(sigma_w, ||x0||_inf)`` (on the exact model the true closed loop is
-      ``Phi (I + z^-L V)^-1``, the proof of Proposition A.3 with ``Delta_hat_L = z^-L V``). Where the
-      exact FIR problem is infeasible or costly at this ``L`` the limit can be much cheaper; for
-      that exact FIR problem pass ``uncertainty=None``.
+      fixed when given, otherwise ``min J/(1-gamma)`` over both, (4.1) (module docstring). A
+      zero budget gives (3.6) at ``eps = 0``, its limit as ``eps -> 0``: ``V`` stays free, paid
+      for by ``||V||_2 <= gamma``, ``||V||_inf <= tau`` and the tightening (the true loop is
+      ``Phi (I + z^-L V)^-1``, proof of Proposition A.3), often far cheaper than ``V = 0``.
     * ``sigma_eta > 0``: the learning controller of Section 5 (``sigma_w`` and ``b_u`` replaced
       as stated there, :class:`Design`); the controller is ``u = K x + eta``.
 
