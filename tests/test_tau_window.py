@@ -112,12 +112,13 @@ def test_mass_spring_infeasible_with_proof_and_rows():
 
 def test_nominal_infeasibility_is_named_first(di_prob):
     """x0 outside what any FIR response can steer within the box: the nominal problem fails too,
-    and the message says that no eps can help."""
+    and the message says so (the exact FIR problem failing is no proof by itself: (3.6)'s free
+    tail can make a problem feasible that V = 0 is not, tests/test_jstar.py)."""
     prob = di_prob.replace(x0=np.array([7.9, 3.0]))
     with pytest.raises(cl.InfeasibleError) as info:
         cl.synthesize(prob, 10, uncertainty=cl.Uncertainty.uniform(0.01))
     assert info.value.family.startswith("state/input polytope G_x, G_u (nominal)")
-    assert "no eps > 0 can be" in str(info.value)
+    assert "the free tail V of (3.6) does not rescue it (proven)" in str(info.value)
 
 
 def test_l1_infeasibility_offers_a_longer_fir_not_the_printed_bound(di_prob):

@@ -143,10 +143,11 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
     nominal = _nominal_rows(design)
     if nominal:
         return InfeasibleError(
-            f"state/input polytope G_x, G_u: even without model error (Proposition 2.1 on the "
-            f"estimate, FIR length L = {L}, sigma_w = {design.sigma_w:g}) the {nominal} cannot be "
-            f"met from x0 = {np.array2string(prob.x0, precision=4)}, so no eps > 0 can be; "
-            "enlarge X or U, reduce sigma_w, sigma_eta or ||x0||, or increase L",
+            f"state/input polytope G_x, G_u: even without model error the exact FIR problem "
+            f"(Proposition 2.1 on the estimate, V = 0, L = {L}, sigma_w = {design.sigma_w:g}) "
+            f"cannot meet the {nominal} from x0 = {np.array2string(prob.x0, precision=4)}, and "
+            "the free tail V of (3.6) does not rescue it (proven); enlarge X or U, reduce "
+            "sigma_w, sigma_eta or ||x0||, or increase L",
             family=f"state/input polytope G_x, G_u (nominal): {nominal}", proof=proof)
     rows = _robust_rows(design, tau if tau is not None else tau_min,
                         tau if tau is not None else 1.0, gamma)
