@@ -237,9 +237,9 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
         (:class:`~cslqr_lib.learning.evaluation.Evaluation`).
     L_star : int or None
         First horizon of the certified bracket of the optimal constrained cost ``J*`` on the
-        true system that the evaluation compares with (default ``max(4 L, 60)``;
+        true system that the evaluation compares with (default ``max(2 L, 30)``;
         :func:`cslqr_lib.learning.evaluation.optimal_cost`: the horizon doubles until the
-        bracket closes).
+        bracket closes, so a short start costs no accuracy).
     redesign_unchanged : bool
         Re-synthesise at the current state even when the estimate and the budget did not change
         (False: the running controller, designed with the full ``sigma_eta`` on the same model,
@@ -270,7 +270,7 @@ def safe_learning_loop(true_system, prob, prior, L=15, sigma_eta=0.2, episodes=4
     if not 0 < prior_confidence <= 1:
         raise ValueError(f"prior_confidence must lie in (0, 1] (1: the prior is assumed), got "
                          f"{prior_confidence!r}")
-    L_star = max(4 * L, 60) if L_star is None else as_positive_int(L_star, "L_star",
+    L_star = max(2 * L, 30) if L_star is None else as_positive_int(L_star, "L_star",
                                                                    MAX_FIR_LENGTH)
     rng = as_rng(rng)
     evaluate = as_bool(evaluate, "evaluate")
