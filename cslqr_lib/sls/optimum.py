@@ -178,13 +178,15 @@ class _Program:
         Aw, c = rows.abs_bound(W)
         c += rows.fir_dynamics(Yx, Yu, W, A, B, 1.0, L)
         c += [cp.sum(Aw, axis=1) <= nu, cp.abs(W @ self.x0) <= nu0]
+        # sigma and the (zero) tightening enter as Parameters, as in the engine's program: with
+        # constants in their place Clarabel's iterations were 5x slower (6 states, L = 30).
+        sigma = cp.Parameter(nonneg=True, value=float(prob.sigma_w))
+        zero = cp.Parameter(nonneg=True, value=0.0)
         for key, Y, P, k0 in (("x", Yx, prob.X, 1), ("u", Yu, prob.U, 0)):
-            more, t_rows = rows.polytope_rows(P.F, Y, self.x0, self.b[key], prob.sigma_w, 0.0,
-                                              L, k0)
+            more, t_rows = rows.polytope_rows(P.F, Y, self.x0, self.b[key], sigma, zero, L, k0)
             c += more
             c_end = t_rows[0][1]             # polytope_rows lists the k >= L pair first
-            c.append(prob.sigma_w * c_end + self.alpha[key] * nu0 + self.sbeta[key] * nu
-                     <= self.b[key])
+            c.append(sigma * c_end + self.alpha[key] * nu0 + self.sbeta[key] * nu <= self.b[key])
         Qh, Rh, Ph = sqrt_psd(prob.Q), sqrt_psd(prob.R), sqrt_psd(self.P)
         cost = cp.norm(cp.hstack([cp.vec(M, order="F") for M in (Qh @ Yx, Rh @ Yu, Ph @ W)]), 2)
         self.problem = cp.Problem(cp.Minimize(cost), c)
