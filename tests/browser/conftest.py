@@ -1,7 +1,8 @@
 """Fixtures for the browser tests (conventions in README.md beside this file).
 
 One throwaway JupyterLab server and one headless Debian Chromium serve the whole session; each
-widget notebook gets one Lab tab, opened and Run-All'ed once, shared by that notebook's tests.
+widget notebook gets one Lab tab, opened and Run-All'ed once, shared by that notebook's tests
+(the copy served holds only its code cells tagged ``widget``: notebook_slice.py).
 Playwright is imported lazily so that collection works (and tests skip) without it.
 `voila_app` (for test_voila.py) serves one notebook with Voila, as `make app` does, per call.
 """
@@ -22,9 +23,10 @@ from pathlib import Path
 
 import pytest
 
+from notebook_slice import load, widget_notebooks, widget_slice
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
-MARKER = r"cslqr_lib\.notebook\.\w+_widget\b"  # a notebook importing a widget class is a widget notebook
 CHROMIUM = os.environ.get("CSLQR_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
@@ -33,13 +35,6 @@ RUN_ALL_MS = 300_000  # Run All of a real notebook under CSLQR_FAST=1, same budg
 SCREENSHOT_DIR = Path(os.environ.get("CSLQR_SCREENSHOT_DIR",
                                      REPO / "test-artifacts" / "screenshots")).resolve()
 SCREENSHOTS = []      # paths saved this session, listed in the terminal summary
-
-
-def widget_notebooks():
-    """The toy fixtures, then every notebooks/*.ipynb whose source contains MARKER."""
-    real = [p for p in sorted((REPO / "notebooks").glob("*.ipynb"))
-            if re.search(MARKER, p.read_text(encoding="utf-8"))]
-    return sorted((HERE / "fixtures").glob("*.ipynb")) + real
 
 
 def _missing_browser():
@@ -107,9 +102,10 @@ def lab_server(tmp_path_factory, browser_context):
     """JupyterLab on 127.0.0.1 serving copies of the widget notebooks; yields .url and .log."""
     base = tmp_path_factory.mktemp("jupyterlab")
     root = base / "root"  # copies, so autosave never touches the committed notebooks
-    for nb in widget_notebooks():
+    for nb in widget_notebooks():  # each cut to its widget's cells (notebook_slice.py)
         (root / nb.parent.name).mkdir(parents=True, exist_ok=True)
-        shutil.copy(nb, root / nb.parent.name / nb.name)
+        (root / nb.parent.name / nb.name).write_text(json.dumps(widget_slice(load(nb)), indent=1),
+                                                     encoding="utf-8")
     _write_settings(base / "settings")
     env = {**os.environ, "JUPYTER_CONFIG_DIR": str(base / "config"),
            "JUPYTER_RUNTIME_DIR": str(base / "runtime"), "CSLQR_FAST": "1",

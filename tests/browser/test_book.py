@@ -26,8 +26,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "docs" / "_ext"))
 from cslqr_book import api as book_api  # noqa: E402  (the module walk the API pages come from)
-
-WIDGET_MARKER = r"cslqr_lib\.notebook\.\w+_widget\b"   # a notebook importing a widget class
+from cslqr_book.contents import WIDGET_MARKER  # noqa: E402  (a notebook importing a widget class)
 BUILD_TIMEOUT_S = 1800  # fast mode executes every notebook once (about as long as nbmake)
 SCREENSHOT_DIR = Path(os.environ.get("CSLQR_SCREENSHOT_DIR",
                                      REPO / "test-artifacts" / "screenshots")).resolve()

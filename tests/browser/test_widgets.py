@@ -1,5 +1,6 @@
-"""Each widget notebook, driven in JupyterLab: Run All draws the figure, each slider redraws it,
-an infeasible eps prints a clear message instead of a traceback.
+"""Each widget notebook, driven in JupyterLab: Run All (of its widget's cells, tagged
+``widget``: notebook_slice.py) draws the figure, each slider redraws it, an infeasible eps prints
+a clear message instead of a traceback.
 
 The conventions the notebooks follow are in README.md beside this file; fixtures in conftest.py.
 Tests of one notebook share one Lab tab (opened and Run-All'ed once), each leaving it feasible.
