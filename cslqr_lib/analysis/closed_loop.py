@@ -15,6 +15,7 @@ A controller enters through its realisation ``(A_K, B_K, C_K, D_K)``
 """
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.linalg import solve_discrete_are, solve_discrete_lyapunov
@@ -51,14 +52,28 @@ class ClosedLoop:
     C_x: np.ndarray     # (n, N)
     C_u: np.ndarray     # (d, N)
 
-    @property
+    @cached_property            # an eigenvalue problem of order N, asked for more than once
     def spectral_radius(self):
         """Spectral radius of ``A_cl``."""
         return float(np.max(np.abs(np.linalg.eigvals(self.A_cl))))
 
-    @property
+    @cached_property
     def is_stable(self):
-        """Whether the spectral radius is below 1."""
+        """Whether the spectral radius is below 1.
+
+        ``rho(A)^N <= ||A^N||_inf`` for every ``N``, so ``||A^N||_inf < 1`` at some power
+        ``N = 2^j`` (by repeated squaring, ``j <= 12``) proves stability with matrix products,
+        far cheaper than the eigenvalues at the orders of long-FIR closed loops (hundreds of
+        states); where no power shows it, the eigenvalues decide.
+        """
+        power = self.A_cl
+        for _ in range(13):
+            a = np.linalg.norm(power, np.inf)
+            if a < 1.0:
+                return True
+            if not np.isfinite(a) or a > 1e150:      # growing: no power will show it
+                break
+            power = power @ power
         return self.spectral_radius < 1.0
 
 
@@ -212,11 +227,14 @@ def true_cost(controller, system, Q, R, method="lyapunov", tol=1e-13, max_taps=2
 def impulse_with_tail(A, B, C, D, tol):
     """Taps ``D, C B, C A B, ..., C A^(N-1) B`` and bounds on the omitted tail.
 
-    ``N`` is the first power where ``||A^N||_2`` and ``||A^N||_inf`` are both ``<= tol``;
-    the bounds are on the 2-norm and inf-norm sums of the omitted taps ``C A^j B``,
-    ``j >= N``: ``C A^(i + mN) B = (C A^i) (A^N)^m B`` gives
-    ``sum <= (sum_i ||C A^i||) ||B|| a / (1 - a)`` with ``a = ||A^N||`` (each norm).
-    Used for certified truncations of infinite sums over a stable impulse response.
+    ``N`` is the first power of two where ``||A^N||_inf`` and the bound
+    ``sqrt(||A^N||_1 ||A^N||_inf) >= ||A^N||_2`` are both ``<= tol``; ``A^N`` comes from
+    repeated squaring (``log2 N`` products where stepping costs ``N``, and no SVD per power:
+    the controllers of long FIR responses have state dimensions in the hundreds). The bounds
+    are on the 2-norm and inf-norm sums of the omitted taps ``C A^j B``, ``j >= N``:
+    ``C A^(i + mN) B = (C A^i) (A^N)^m B`` gives ``sum <= (sum_i ||C A^i||) ||B|| a / (1 - a)``
+    with ``a = ||A^N||`` (each norm; the 2-norm computed exactly, once). Used for certified
+    truncations of infinite sums over a stable impulse response.
 
     Parameters
     ----------
@@ -240,18 +258,20 @@ def impulse_with_tail(A, B, C, D, tol):
     tail_inf : float
         Bound on the sum of their inf-norms.
     """
-    taps, CA = [D], [C]
-    S, Ak = B, np.eye(A.shape[0])
+    power, N = A, 1
     while True:
-        taps.append(C @ S)
-        S, Ak = A @ S, A @ Ak
-        if len(CA) < len(taps) - 1:
-            CA.append(CA[-1] @ A)
-        a2, ainf = np.linalg.norm(Ak, 2), np.linalg.norm(Ak, np.inf)
-        if max(a2, ainf) <= tol:
+        ainf = np.linalg.norm(power, np.inf)
+        if ainf <= tol and np.sqrt(np.linalg.norm(power, 1) * ainf) <= tol:
             break
-        if len(taps) > 100000:
-            raise ValueError("the impulse response did not decay within 100000 taps")
+        if N >= 65536:
+            raise ValueError("the impulse response did not decay within 65536 taps")
+        power, N = power @ power, 2 * N
+    a2 = np.linalg.norm(power, 2)
+    taps, CA, S, M = [D], [], B, C
+    for _ in range(N):
+        taps.append(C @ S)
+        CA.append(M)
+        S, M = A @ S, M @ A
     tail_2 = sum(np.linalg.norm(M, 2) for M in CA) * np.linalg.norm(B, 2) * a2 / (1 - a2)
     tail_inf = sum(np.linalg.norm(M, np.inf) for M in CA) * np.linalg.norm(B, np.inf) * ainf / (1 - ainf)
     return np.array(taps), float(tail_2), float(tail_inf)
