@@ -6,7 +6,8 @@ It needs the package index (pip resolves the lower bounds itself; CI reaches the
 and takes about a minute with pip's cache warm. The copy holds the tracked files only, so the
 repository's own ``.venv`` and build products are never touched. The server itself is tested by
 ``test_make_lab.py``; here ``jupyter lab --version`` shows the command exists in that environment,
-and pytest collects every test and runs a slice, which shows every test dependency installed.
+and one pytest run collects every test (each file imports) and runs a slice, which shows every
+test dependency installed.
 """
 import os
 import re
@@ -20,8 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 README = (REPO / "README.md").read_text(encoding="utf-8")
 # What runs there: the README's own snippet and the engine against the independent LMI reference
 # (collection of every test file already shows every test dependency importable).
-SLICE = ["tests/test_readme_own_plant.py",
-         "tests/test_synthesis.py::test_cutting_planes_match_exact_lmi"]
+SLICE = ["test_readme_own_plant", "test_cutting_planes_match_exact_lmi"]   # -k names
 
 
 def _readme_commands():
@@ -67,14 +67,16 @@ def test_jupyter_lab_is_installed(copy):
 
 
 def test_pytest_runs_from_that_environment(copy):
+    """One pytest run there: it collects every test file (each imports), runs the slice and
+    deselects the rest, so a missing test dependency fails collection."""
     dest, env = copy
     env = dict(env, CSLQR_FAST="1", MPLBACKEND="Agg")
-    collect = subprocess.run([".venv/bin/python", "-m", "pytest", "--collect-only", "-q", "tests"],
-                             cwd=dest, env=env, capture_output=True, text=True, timeout=600)
-    assert collect.returncode == 0, collect.stdout[-4000:] + collect.stderr[-2000:]
     run = subprocess.run([".venv/bin/python", "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                          *SLICE], cwd=dest, env=env, capture_output=True, text=True, timeout=900)
+                          "tests", "-k", " or ".join(SLICE)], cwd=dest, env=env,
+                         capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
+    ran = re.search(r"(\d+) passed", run.stdout)
+    assert ran and int(ran.group(1)) >= 3 and "deselected" in run.stdout, run.stdout[-2000:]
 
 
 def test_the_package_is_the_copy(copy):
