@@ -95,8 +95,10 @@ def test_missing_command_is_one_line():
 
 
 def test_cli_writes_every_requested_panel_and_then_loads_them(tmp_path):
-    """The default cache (computed once here in fast mode, reused by the figure tests
-    and the notebooks that follow in ``make test``)."""
+    """The default cache: in ``make test`` notebook 06 has filled it already, so the first run
+    may load rather than compute; either way every requested file is written, and a second run
+    loads every panel from the cache (the panels are computed under Dask below, with
+    ``--refresh``)."""
     args = CLI + ["figures", "--fast", "--out", str(tmp_path), "--only", "fig2b", "fig2c"]
     first = subprocess.run(args + ["--jobs", "2"], capture_output=True, text=True, env=ENV,
                            timeout=900)
@@ -116,10 +118,11 @@ def test_cli_writes_every_requested_panel_and_then_loads_them(tmp_path):
 def test_cli_on_a_local_dask_cluster(tmp_path):
     pytest.importorskip("distributed")
     out = subprocess.run(CLI + ["figures", "--fast", "--out", str(tmp_path), "--only", "fig2c",
-                                "--dask", "local", "--jobs", "1"],
+                                "--dask", "local", "--jobs", "1", "--refresh"],
                          capture_output=True, text=True, env=ENV, timeout=600)
     assert out.returncode == 0, out.stderr
-    assert "dask: <Client" in out.stdout and "fig2c: " in out.stdout
+    # --refresh: computed on the cluster, not loaded from the cache an earlier run filled
+    assert "dask: <Client" in out.stdout and "fig2c: computed" in out.stdout
     assert (tmp_path / "fig2c.csv").stat().st_size > 0
 
 
@@ -134,7 +137,7 @@ def test_cli_on_a_running_scheduler_without_then_with_a_worker(tmp_path):
         assert idle.returncode == 2 and len(idle.stderr.strip().splitlines()) == 1, idle.stderr
         assert "--dask" in idle.stderr and "no workers" in idle.stderr
         cluster.scale(1)
-        ready = subprocess.run(args + [address], capture_output=True, text=True, env=ENV,
-                               timeout=600)
+        ready = subprocess.run(args + [address, "--refresh"], capture_output=True, text=True,
+                               env=ENV, timeout=600)
     assert ready.returncode == 0, ready.stderr
-    assert f"dask: <Client: '{address}'" in ready.stdout and "fig2c: " in ready.stdout
+    assert f"dask: <Client: '{address}'" in ready.stdout and "fig2c: computed" in ready.stdout
