@@ -7,7 +7,8 @@ infeasible, the largest feasible ``eps``, and the controller synthesised there.
   printed bound a perturbed estimate can have a smallest tau just below 1, and then
   the tightening ``tau/(1-tau)`` makes the polytope constraints fail).
 * The largest ``eps`` for which the learning synthesis (3.6) with ``sigma_eta = 0.5`` is
-  feasible at ``x0 = 0`` (bisection on :func:`cslqr_lib.sls.excitation.largest_sigma_eta`;
+  feasible at ``x0 = 0`` (a bracketing secant search on
+  :func:`cslqr_lib.sls.excitation.largest_sigma_eta`;
   ``x0 = 0`` is the most favourable start for a symmetric polytope, so no initial
   condition can do better). The estimate is ``estimate(eps, seed)``: one error
   direction, rescaled with ``eps``.
@@ -84,7 +85,14 @@ def excitation_at(eps, s, paper_l1=False):
 
 
 def largest_feasible_eps(s, paper_l1):
-    """Bisection for the largest ``eps`` with ``excitation_at(eps) >= s.sigma_eta``.
+    """The largest ``eps`` with ``excitation_at(eps) >= s.sigma_eta``, to ``s.eps_tol``.
+
+    A safeguarded secant search on ``g(eps) = excitation_at(eps) - sigma_eta``, which is
+    decreasing and nearly linear here: the bracket ``[lo, hi]`` (``g(lo) >= 0 > g(hi)``) is
+    kept, each step evaluates the secant root of the two ends, moved at least ``eps_tol / 2``
+    inside the bracket (so that a good estimate closes the bracket from the far side on the next
+    step), or the midpoint where ``g(hi)`` is ``-inf`` (no certified excitation). About 5
+    evaluations where bisection takes 13; the returned end is certified like bisection's.
 
     Parameters
     ----------
@@ -96,7 +104,7 @@ def largest_feasible_eps(s, paper_l1):
     Returns
     -------
     eps : float
-        The largest feasible ``eps`` found.
+        The largest feasible ``eps`` found (``hi - eps <= eps_tol`` with ``hi`` infeasible).
     evaluations : list of tuple
         ``(eps, sigma_eta_max)`` for every evaluation.
 
@@ -112,11 +120,19 @@ def largest_feasible_eps(s, paper_l1):
             f"eps search: need feasibility at eps_lo = {lo:g} and infeasibility at "
             f"eps_hi = {hi:g}, got sigma_eta_max = {evals[0][1]:.3g}, {evals[1][1]:.3g}; "
             "widen the bracket (DesignSettings.eps_lo, eps_hi)")
+    g_lo, g_hi = evals[0][1] - s.sigma_eta, evals[1][1] - s.sigma_eta
     while hi - lo > s.eps_tol:
-        mid = 0.5 * (lo + hi)
-        v = excitation_at(mid, s, paper_l1)
-        evals.append((mid, v))
-        lo, hi = (mid, hi) if v >= s.sigma_eta else (lo, mid)
+        if math.isfinite(g_hi):
+            x = lo + (hi - lo) * g_lo / (g_lo - g_hi)
+            x = min(max(x, lo + 0.5 * s.eps_tol), hi - 0.5 * s.eps_tol)
+        else:
+            x = 0.5 * (lo + hi)
+        v = excitation_at(x, s, paper_l1)
+        evals.append((x, v))
+        if v >= s.sigma_eta:
+            lo, g_lo = x, v - s.sigma_eta
+        else:
+            hi, g_hi = x, v - s.sigma_eta
     return lo, evals
 
 
