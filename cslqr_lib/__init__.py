@@ -1,27 +1,65 @@
 """cslqr_lib: the library behind the companion notebooks to Dean, Tu, Matni and
 Recht, "Safely Learning to Control the Constrained Linear Quadratic Regulator"
-(ACC 2019). Equation numbers in docstrings are the paper's."""
-from .sls.constraints import l1_robustness, worst_case_values
-from .sls.controller import SLSController
-from .errors import DataError, InfeasibleError, SearchInconclusiveError, SolverFailedError
-from .sls.doubly_robust import GapDetails, robustness_gap, robustness_gap_details
-from .sls.norms import h2_norm, hinf_bounds, hinf_norm, l1_norm
-from .model.polytope import Polytope
-from .model.problem import ConstrainedLQR
-from .analysis.simulate import Trajectory, simulate
-from .learning.bootstrap import bootstrap_uncertainty
-from .learning.history import LearningHistory
-from .learning.safe_loop import safe_learning_loop
-from .learning.least_squares import least_squares
-from .sls.synthesis import SynthesisResult, smallest_tau, synthesize
-from .model.section6 import double_integrator
-from .model.systems import LinearSystem, Uncertainty, perturb, sample_in_uncertainty
+(ACC 2019). Equation numbers in docstrings are the paper's.
 
-__all__ = [
-    "ConstrainedLQR", "DataError", "GapDetails", "InfeasibleError", "LearningHistory", "LinearSystem", "Polytope",
-    "SLSController", "SearchInconclusiveError", "SolverFailedError", "SynthesisResult", "Trajectory", "Uncertainty", "bootstrap_uncertainty",
-    "double_integrator",
-    "h2_norm", "hinf_bounds", "hinf_norm", "l1_norm", "l1_robustness", "least_squares",
-    "perturb", "robustness_gap", "robustness_gap_details", "safe_learning_loop", "sample_in_uncertainty", "simulate", "smallest_tau", "synthesize",
-    "worst_case_values",
-]
+The public names (``__all__``) are imported on first use, from the modules listed in
+``_EXPORTS``: ``import cslqr_lib`` costs almost nothing, so a command-line mistake, a
+worker process or a sweep that needs only ``cslqr_lib.runtime`` does not load cvxpy and the
+engine (about 1.5 s). ``cslqr_lib.runtime.codedeps`` reads ``_EXPORTS`` as this package's
+imports, so the cache keys still cover every module the facade re-exports.
+"""
+import importlib
+
+# public name -> the module (relative to this package) that defines it
+_EXPORTS = {
+    "ConstrainedLQR": ".model.problem",
+    "DataError": ".errors",
+    "GapDetails": ".sls.doubly_robust",
+    "InfeasibleError": ".errors",
+    "LearningHistory": ".learning.history",
+    "LinearSystem": ".model.systems",
+    "Polytope": ".model.polytope",
+    "SLSController": ".sls.controller",
+    "SearchInconclusiveError": ".errors",
+    "SolverFailedError": ".errors",
+    "SynthesisResult": ".sls.synthesis",
+    "Trajectory": ".analysis.simulate",
+    "Uncertainty": ".model.systems",
+    "bootstrap_uncertainty": ".learning.bootstrap",
+    "double_integrator": ".model.section6",
+    "h2_norm": ".sls.norms",
+    "hinf_bounds": ".sls.norms",
+    "hinf_norm": ".sls.norms",
+    "l1_norm": ".sls.norms",
+    "l1_robustness": ".sls.constraints",
+    "least_squares": ".learning.least_squares",
+    "perturb": ".model.systems",
+    "robustness_gap": ".sls.doubly_robust",
+    "robustness_gap_details": ".sls.doubly_robust",
+    "safe_learning_loop": ".learning.safe_loop",
+    "sample_in_uncertainty": ".model.systems",
+    "simulate": ".analysis.simulate",
+    "smallest_tau": ".sls.diagnose",
+    "synthesize": ".sls.synthesis",
+    "worst_case_values": ".sls.constraints",
+}
+_SUBPACKAGES = ("analysis", "figures", "learning", "model", "notebook", "plotting", "runtime",
+                "sls", "theory", "validation", "config", "errors")
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    """Import a public name (or a subpackage) on first access (PEP 562), then keep it."""
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    elif name in _SUBPACKAGES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__) | set(_SUBPACKAGES))

@@ -17,7 +17,7 @@ importing anything:
   of the panel's data key.
 
 ``import cslqr_lib`` (or ``as cl``) depends on the package's ``__init__`` and so on every
-module it re-exports; ``from pkg import name`` depends on the submodule ``pkg.name`` when
+module it re-exports (its lazy ``_EXPORTS`` table counts as imports); ``from pkg import name`` depends on the submodule ``pkg.name`` when
 there is one, else on ``pkg`` itself. Imports of other packages are ignored (their
 versions enter the keys separately). Hashes are taken over :func:`ast.dump` of the code,
 so editing comments or layout invalidates nothing; docstrings count.
@@ -113,9 +113,25 @@ def _import_bindings(node, module):
 
 
 def _imports_anywhere(tree, module):
-    """Every ``cslqr_lib`` module imported anywhere in ``tree`` (also in function bodies)."""
+    """Every ``cslqr_lib`` module imported anywhere in ``tree`` (also in function bodies), and
+    the modules of a package's lazy ``_EXPORTS`` table (:func:`_lazy_exports`)."""
     return {target for node in ast.walk(tree) if isinstance(node, (ast.Import, ast.ImportFrom))
-            for _, target in _import_bindings(node, module)}
+            for _, target in _import_bindings(node, module)} | _lazy_exports(tree, module)
+
+
+def _lazy_exports(tree, module):
+    """The modules named by a top-level ``_EXPORTS = {"name": ".sub.module", ...}`` of a
+    package (``cslqr_lib/__init__.py`` imports its public names on first use from there)."""
+    out = set()
+    for stmt in (tree.body if isinstance(tree, ast.Module) else ()):
+        if (isinstance(stmt, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "_EXPORTS"
+                                                 for t in stmt.targets)):
+            for target in ast.literal_eval(stmt.value).values():
+                if not target.startswith("."):
+                    raise ValueError(f"{module}._EXPORTS: {target!r} is not a relative module "
+                                     f"name (write '.sub.module')")
+                out.add(f"{module}{target}")
+    return out
 
 
 def _defined_names(stmt):
