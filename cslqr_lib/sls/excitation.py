@@ -17,7 +17,12 @@ only ``tau`` (it multiplies ``Phi`` in ``rho c``) needs a 1-D search. This is th
 program (:mod:`cslqr_lib.sls.program`) with the objective ``"excitation"``: ``s = 1``,
 ``sigma = 1``, ``c_tau = rho``, the state rows ``<= b_x t``, the input rows
 ``<= (b_u + ||F_u||_1 sigma_w / beta) t - ||F_u||_1 / beta``, the H-infinity level
-:data:`GAMMA_MAX`, and the same cuts, solver policy and tau search as the synthesis.
+:data:`GAMMA_MAX`, and the same cuts, solver policy and tau search as the synthesis: one
+:class:`cslqr_lib.sls.search.TauSearch` (a ``tau`` where every solver fails bounds the window
+like an infeasible one; when no probe is feasible the relaxations ``R(a, b)`` of
+:func:`cslqr_lib.sls.search.locate_window` look for the window, sound here too since ``rho``
+only multiplies nonnegative norms). When no ``tau`` supports ``sigma_eta >= 0``, the synthesis
+at ``sigma_eta = 0`` decides and its proof is the one reported.
 
 Every returned value is certified in numpy from the responses themselves (the
 dynamics re-imposed by recursion, the L1 term, a certified H-infinity bound and
@@ -37,8 +42,8 @@ from . import constraints as cons
 from . import loop
 from .diagnose import smallest_tau
 from .program import S_MAX, get_program
-from .search import minimise_over_tau
-from .solver import ProvenInfeasible
+from .search import TauSearch
+from .solver import SOLVER_CHAIN
 from .synthesis import Design, synthesize
 from ..validation import as_positive_int, as_unit_interval, check_type
 
@@ -187,29 +192,21 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
     prog = get_program(st, prob.X.F, prob.U.F)
     prog.bank.clear()
     beta = float(np.linalg.norm(prob.system.B, np.inf)) + uncertainty.eps_B_inf
-    best, count = [None], [0]
 
-    def evaluate(t):
+    def solve(numbers, **kw):
         # Only the L1 family is checked here; the polytopes are certified by the closed form of
         # supported_sigma_eta on the returned responses (a negative value: not feasible).
-        numbers = _numbers(design, t, beta)
-
         def l1_violation(phi_x, phi_u, V):
             u = uncertainty
-            return cons.l1_robustness(phi_x, phi_u, V, u.eps_A_inf, u.eps_B_inf, paper_l1) - t
-        try:
-            pt = loop.solve(prog, numbers, check=l1_violation, rtol=1e-3, slope=True)
-        except ProvenInfeasible:
-            count[0] += 1
-            return math.inf, math.nan
-        count[0] += pt.n_solves
-        sig, tau_used = supported_sigma_eta(prob, uncertainty, pt.phi_x, pt.phi_u, pt.V, paper_l1)
-        if best[0] is None or sig > best[0][0]:
-            best[0] = (sig, tau_used, pt.gamma, pt.phi_x, pt.phi_u, pt.V)
-        return pt.value, pt.slope          # pt.value = t = 1 / sigma_eff (minimised)
+            return (cons.l1_robustness(phi_x, phi_u, V, u.eps_A_inf, u.eps_B_inf, paper_l1)
+                    - numbers.tau)
+        return loop.solve(prog, numbers, check=l1_violation, **kw)
 
+    # pt.value = t = 1 / sigma_eff is minimised
+    search = TauSearch(solve, lambda t: _numbers(design, t, beta), len(SOLVER_CHAIN))
     if tau is not None:
-        evals = {tau: evaluate(as_unit_interval(tau, "tau"))}
+        tau = as_unit_interval(tau, "tau")
+        evals = {tau: search.evaluate(tau)}
     else:
         tau_min = smallest_tau(prob, uncertainty, L, paper_l1)
         if tau_min >= 1:
@@ -218,14 +215,21 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
                 f"eps_A_inf = {uncertainty.eps_A_inf:g}, eps_B_inf = {uncertainty.eps_B_inf:g}; "
                 "reduce eps", family="L1 robustness (tau)",
                 proof=f"the linear program smallest_tau = {tau_min:.6g}")
-        _, evals = minimise_over_tau(evaluate, tau_min, ftol=1e-5)
-    if best[0] is None or best[0][0] < 0:
+        search.run(tau_min, ftol=1e-5)
+        evals = search.evaluations
+    best = None
+    for pt in search.points.values():      # the responses that support the most excitation
+        sig, tau_used = supported_sigma_eta(prob, uncertainty, pt.phi_x, pt.phi_u, pt.V, paper_l1)
+        if best is None or sig > best[0]:
+            best = (sig, tau_used, pt)
+    if best is None or best[0] < 0:
         _no_excitation(prob, uncertainty, L, tau, paper_l1)
-    sig, tau_used, gamma, phi_x, phi_u, V = best[0]
+    sig, tau_used, pt = best
     tried = sorted((t, (1 / v - prob.sigma_w) / beta if math.isfinite(v) and v > 0 else -math.inf)
                    for t, (v, _) in evals.items())
     return ExcitationResult(sigma_eta=sig, tau=tau_used, sigma_w_eff=prob.sigma_w + beta * sig,
-                            gamma=gamma, phi_x=phi_x, phi_u=phi_u, V=V, n_solves=count[0],
+                            gamma=pt.gamma, phi_x=pt.phi_x, phi_u=pt.phi_u, V=pt.V,
+                            n_solves=search.n_solves,
                             tau_evaluations=tried)
 
 

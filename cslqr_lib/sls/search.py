@@ -30,10 +30,21 @@ the exact program is tried at the midpoint and the interval split there. Either 
 feasible ``tau`` is found, or every interval is proven empty (then infeasibility is proven for
 all of ``[tau_min, 1)``), or intervals shorter than the resolution remain unsettled (then
 nothing is claimed).
+
+:class:`TauSearch` is the one closure both searches minimise: the exact program of one design at
+``tau`` (a certified :class:`cslqr_lib.sls.loop.Point`, or ``inf`` when a solver proves it
+infeasible or every solver fails) and its relaxation ``R(a, b)``, with the probes, the window
+proof and the restart from a ``tau`` the window found, in that order.
 """
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from ..errors import SolverFailedError
+from .solver import ProvenInfeasible
+
+SEARCH_RTOL = 1e-3    # relative tolerance of the solves inside the tau search
+RELAX_RTOL = 1e-2     # ... and of the relaxations that settle the feasible window
 START = 0.3                   # first evaluation at tau_min + START (1 - tau_min)
 PROBES = (0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.6, 0.85)
 GOLDEN = (math.sqrt(5) - 1) / 2
@@ -212,3 +223,143 @@ def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxati
             return out
         queue += [(a, t), (t, b)]
     return out
+
+
+def relaxed(numbers_a, b):
+    """The numbers of the relaxation ``R(a, b)`` (module docstring) from those of the exact
+    program at ``a``: the L1 level ``b`` with the tightening of ``a``, held fixed.
+
+    Parameters
+    ----------
+    numbers_a : cslqr_lib.sls.program.Numbers
+        The exact program's numbers at ``tau = a``.
+    b : float
+        Right end of the interval, ``a < b <= 1``.
+
+    Returns
+    -------
+    cslqr_lib.sls.program.Numbers
+    """
+    return dataclasses.replace(numbers_a, tau=b, c_tau_rate=0.0)
+
+
+class TauSearch:
+    """The outer search over ``tau`` of (4.1) on one compiled program: the closure shared by
+    :func:`cslqr_lib.synthesize` (``min J/(1 - gamma)``) and
+    :func:`cslqr_lib.sls.excitation.largest_sigma_eta` (``min 1/sigma_eff``).
+
+    An exact evaluation at ``tau`` is a certified point of ``solve(numbers(tau))`` at
+    :data:`SEARCH_RTOL` with its slope; a solver's proof of infeasibility gives ``inf``, and so
+    does a ``tau`` at which every solver fails (this happens just inside the edge of the
+    feasible window, where the program is nearly infeasible): the search treats it as an edge of
+    the window it explores and records it in :attr:`failures`. A relaxation ``R(a, b)``
+    (:func:`relaxed`) is solved at :data:`RELAX_RTOL`: any certified point will do, so the cut
+    loop stops early.
+
+    Parameters
+    ----------
+    solve : callable(numbers, rtol, slope=False) -> cslqr_lib.sls.loop.Point
+        :func:`cslqr_lib.sls.loop.solve` on the program; raises
+        :class:`cslqr_lib.sls.solver.ProvenInfeasible` or :class:`cslqr_lib.SolverFailedError`.
+    numbers : callable(tau) -> cslqr_lib.sls.program.Numbers
+        The exact program's numbers at ``tau``.
+    n_chain : int
+        Solves charged to an evaluation at which every solver failed (the chain's length).
+    scale : float
+        Values and slopes are multiplied by it (the synthesis at fixed ``gamma`` compares
+        ``J/(1 - gamma)``).
+
+    Attributes
+    ----------
+    points : dict
+        ``tau -> Point`` of every feasible exact evaluation, in the order evaluated.
+    failures : dict
+        ``tau -> SolverFailedError`` where every solver failed.
+    evaluations : dict
+        ``tau -> (value, slope)`` of every exact evaluation of :meth:`run`.
+    window : Window or None
+        What :func:`locate_window` established, when no probe was feasible.
+    n_solves : int
+        Conic solves spent.
+    """
+
+    def __init__(self, solve, numbers, n_chain, scale=1.0):
+        self.solve, self.numbers, self.n_chain, self.scale = solve, numbers, n_chain, scale
+        self.points, self.failures, self.evaluations = {}, {}, {}
+        self.window, self.n_solves = None, 0
+
+    def evaluate(self, tau):
+        """The exact program at ``tau``.
+
+        Parameters
+        ----------
+        tau : float
+
+        Returns
+        -------
+        value, slope : float
+            ``(inf, nan)`` when proven infeasible or when every solver failed.
+        """
+        try:
+            pt = self.solve(self.numbers(tau), rtol=SEARCH_RTOL, slope=True)
+        except ProvenInfeasible:
+            self.n_solves += 1
+            return math.inf, math.nan
+        except SolverFailedError as exc:
+            self.n_solves += self.n_chain
+            self.failures[tau] = exc
+            return math.inf, math.nan
+        self.n_solves += pt.n_solves
+        self.points[tau] = pt
+        return pt.value * self.scale, pt.slope * self.scale
+
+    def relax(self, a, b):
+        """The relaxation ``R(a, b)`` (:func:`relaxed`), as :func:`locate_window` asks it.
+
+        Parameters
+        ----------
+        a, b : float
+
+        Returns
+        -------
+        float
+            ``inf`` when proven infeasible, ``nan`` when every solver failed, else its value.
+        """
+        try:
+            pt = self.solve(relaxed(self.numbers(a), b), rtol=RELAX_RTOL)
+        except ProvenInfeasible:
+            self.n_solves += 1
+            return math.inf
+        except SolverFailedError:
+            self.n_solves += self.n_chain
+            return math.nan
+        self.n_solves += pt.n_solves
+        return pt.value
+
+    def run(self, tau_min, ftol=1e-4):
+        """Minimise over ``tau in [tau_min, 1)``: :func:`minimise_over_tau` from the probes;
+        when none is feasible, :func:`locate_window` over the whole window and, if it finds a
+        feasible ``tau``, the search again from there.
+
+        Parameters
+        ----------
+        tau_min : float
+            The smallest achievable L1 term (``< 1``).
+        ftol : float
+            As for :func:`minimise_over_tau`.
+
+        Returns
+        -------
+        float or None
+            The best feasible ``tau`` (a key of :attr:`points`), ``None`` when none was found
+            (then :attr:`window` says whether infeasibility is proven).
+        """
+        t_best, evals = minimise_over_tau(self.evaluate, tau_min, ftol=ftol)
+        if t_best not in self.points:         # no probe was feasible: settle the whole window
+            self.window = locate_window(self.evaluate, self.relax, tau_min, evals)
+            if self.window.tau is not None:
+                t_best, evals = minimise_over_tau(self.evaluate, tau_min, start=self.window.tau,
+                                                  ftol=ftol, known=evals,
+                                                  max_evals=len(evals) + 24)
+        self.evaluations = evals
+        return t_best if t_best in self.points else None

@@ -14,7 +14,6 @@ How (3.6) is solved (details in the modules named):
   (:mod:`cslqr_lib.sls.search`), with loose solves (every point still certified) and one tight
   solve at the chosen ``tau``.
 """
-import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -30,13 +29,12 @@ from . import constraints as cons
 from . import diagnose, loop
 from .diagnose import smallest_tau
 from .program import Numbers, Structure, get_program
-from .search import locate_window, minimise_over_tau
+from .search import TauSearch, relaxed
 from .solver import SOLVER_CHAIN, ProvenInfeasible
 
 GAP_WARN = 1e-3       # warn when the optimised bound is this far above its lower bound
-SEARCH_RTOL = 1e-3    # relative tolerance of the solves inside the tau search
-FINAL_RTOL = 1e-4     # ... and of the solve at the chosen tau
-RELAX_RTOL = 1e-2     # ... and of the relaxations that settle the feasible window
+FINAL_RTOL = 1e-4     # relative tolerance of the solve at the chosen tau (those inside the
+                      # search: SEARCH_RTOL, RELAX_RTOL of cslqr_lib.sls.search)
 
 
 @dataclass
@@ -194,7 +192,7 @@ class Design:
         -------
         Numbers
         """
-        return dataclasses.replace(self.numbers(a, gamma), tau=b, c_tau_rate=0.0)
+        return relaxed(self.numbers(a, gamma), b)
 
     def solve(self, numbers, **kw):
         """:func:`cslqr_lib.sls.loop.solve` on this design's program with this chain.
@@ -336,15 +334,16 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
 
 
 def _optimise_tau(design, gamma):
-    """The outer minimisation (4.1) over ``tau`` at free (or fixed) gamma (module docstring).
+    """The outer minimisation (4.1) over ``tau`` at free (or fixed) gamma (module docstring), by
+    :class:`cslqr_lib.sls.search.TauSearch`, then one tight solve at the chosen ``tau``.
 
-    A ``tau`` at which every solver fails (this happens just inside the edge of the feasible
-    window, where the program is nearly infeasible) is treated by the search like an infeasible
-    one: an edge of the window it explores. The answer is then certified but may not be the
+    A ``tau`` at which every solver fails is treated by the search like an infeasible one: an
+    edge of the window it explores. The answer is then certified but may not be the
     minimiser; ``info["tau_failures"]`` lists those points.
 
     When no probe is feasible, :func:`cslqr_lib.sls.search.locate_window` settles the window
-    with relaxations: a feasible ``tau`` found there restarts the search;
+    with relaxations (inside :meth:`TauSearch.run`): a feasible ``tau`` found there restarts
+    the search;
     :class:`cslqr_lib.InfeasibleError` is raised only when every interval of ``[tau_min, 1]`` is
     proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some could not be settled.
     """
@@ -352,57 +351,26 @@ def _optimise_tau(design, gamma):
     if tau_min >= 1:
         raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min)
     scale = 1.0 if gamma is None else 1.0 / (1.0 - gamma)    # the value compared is J/(1-gamma)
-    count, points, failures = [0], {}, {}
-
-    def evaluate(t):
-        try:
-            pt = design.solve(design.numbers(t, gamma), rtol=SEARCH_RTOL, slope=True)
-        except ProvenInfeasible:
-            count[0] += 1
-            return math.inf, math.nan
-        except SolverFailedError as exc:
-            count[0] += len(design.chain or SOLVER_CHAIN)
-            failures[t] = exc
-            return math.inf, math.nan
-        count[0] += pt.n_solves
-        points[t] = pt
-        return pt.value * scale, pt.slope * scale
-
-    def relax(a, b):
-        # R(a, b) of locate_window: any certified point will do, so the cut loop stops early.
-        try:
-            pt = design.solve(design.relaxation(a, b, gamma), rtol=RELAX_RTOL)
-        except ProvenInfeasible:
-            count[0] += 1
-            return math.inf
-        except SolverFailedError:
-            count[0] += len(design.chain or SOLVER_CHAIN)
-            return math.nan
-        count[0] += pt.n_solves
-        return pt.value
-
-    t_best, evals = minimise_over_tau(evaluate, tau_min)
-    window = None
-    if t_best not in points:              # no probe was feasible: settle the whole window
-        window = locate_window(evaluate, relax, tau_min, evals)
-        if window.tau is not None:
-            t_best, evals = minimise_over_tau(evaluate, tau_min, start=window.tau, known=evals,
-                                              max_evals=len(evals) + 24)
-    if t_best not in points:
-        if window.unsettled:
-            raise diagnose.inconclusive(design, tau_min, window, sorted(evals), sorted(failures))
-        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=window)
+    search = TauSearch(design.solve, lambda t: design.numbers(t, gamma),
+                       len(design.chain or SOLVER_CHAIN), scale)
+    t_best = search.run(tau_min)
+    evals, failures = search.evaluations, search.failures
+    if t_best is None:
+        if search.window.unsettled:
+            raise diagnose.inconclusive(design, tau_min, search.window, sorted(evals),
+                                        sorted(failures))
+        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=search.window)
     try:
         pt = design.solve(design.numbers(t_best, gamma), rtol=FINAL_RTOL)
-        count[0] += pt.n_solves
+        search.n_solves += pt.n_solves
     except (SolverFailedError, ProvenInfeasible) as exc:   # keep the search's certified point:
         # t_best is feasible (that point proves it), so a "proof" otherwise is the solver's slip
-        count[0] += len(design.chain or SOLVER_CHAIN)
+        search.n_solves += search.n_chain
         failures[t_best] = exc
-        pt = points[t_best]
+        pt = search.points[t_best]
     info = dict(tau_evaluations=sorted((t, v) for t, (v, _) in evals.items()), tau_min=tau_min,
                 tau_failures=sorted(failures))
-    res = design.result(pt, t_best, gamma, count[0], info)
+    res = design.result(pt, t_best, gamma, search.n_solves, info)
     res.info["relative_gap"] = res.bound / res.lower - 1 if res.lower > 0 else math.nan
     if res.info["relative_gap"] > GAP_WARN:
         warnings.warn(
