@@ -26,10 +26,10 @@ constraint of (3.6) is homogeneous of degree one in ``(Y, s)`` and ``J(Y) = s J(
 :data:`MARGIN` on every right-hand side, so that the returned point meets the exact constraints
 when :mod:`cslqr_lib.sls.loop` re-checks it in numpy.
 
-The H-infinity norm enters through second-order-cone cuts (:mod:`cslqr_lib.sls.cuts`), added
-to the compiled problem as raw cone rows by the solver interfaces of
-:mod:`cslqr_lib.sls.cutsolvers` (so that no cut costs compilation time); ``||W||_2`` is held
-exactly (``sigma_max``).
+The H-infinity norm enters through second-order-cone cuts (:mod:`cslqr_lib.sls.cuts`), added to
+the compiled problem as raw cone rows by the interfaces of :mod:`cslqr_lib.sls.cutsolvers` (no
+cut costs compilation time); ``||W||_2`` is held exactly (``sigma_max``). Compiled programs are
+kept in the engine's one cache (:mod:`cslqr_lib.sls.compiled`).
 """
 from dataclasses import dataclass, field
 
@@ -38,6 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import cutsolvers, rows
+from .compiled import cached
 from .cuts import CutBank
 
 CUT_SLOTS = 32       # second-order-cone H-infinity cuts held at once (they cost no compilation)
@@ -374,9 +375,6 @@ def build(st, F_x, F_u):
     return prog
 
 
-_CACHE = {}
-
-
 def get_program(st, F_x, F_u):
     """The compiled program for this structure and these polytope rows (cached per process).
 
@@ -390,18 +388,5 @@ def get_program(st, F_x, F_u):
     -------
     Program
     """
-    key = (st, F_x.shape, F_x.tobytes(), F_u.shape, F_u.tobytes())
-    if key not in _CACHE:
-        _CACHE[key] = build(st, F_x, F_u)
-    return _CACHE[key]
-
-
-def compiled_programs():
-    """How many programs this process has compiled (for benchmarks: changing numbers must not
-    add any).
-
-    Returns
-    -------
-    int
-    """
-    return len(_CACHE)
+    return cached((st, F_x.shape, F_x.tobytes(), F_u.shape, F_u.tobytes()),
+                  lambda: build(st, F_x, F_u))

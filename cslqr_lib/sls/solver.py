@@ -23,10 +23,9 @@ SOLVER_CHAIN = (
     ("SCS", dict(eps_abs=1e-9, eps_rel=1e-9, max_iters=200000)),
 )
 
-# The warm start's chain (sls/warmstart.py): shorter Clarabel steps first (the default steps stall
-# on that program), then other regularisation, then SCS. It is called with accept_inaccurate=True
-# because every warm-start design is re-checked in numpy afterwards (warmstart.certify): the same
-# rule as SOLVER_CHAIN's, an answer counts by its residuals.
+# The warm start's chain (sls/warmstart.py; same rule, other entries): shorter Clarabel steps
+# first (the default steps of SOLVER_CHAIN stall on that program and every solve falls through to
+# SCS, 3-7x slower), then other regularisation, then SCS.
 WARM_START_CHAIN = (("CLARABEL", dict(max_step_fraction=0.9)),
                     ("CLARABEL", dict(static_regularization_constant=1e-7)),
                     ("SCS", dict(eps_abs=1e-7, eps_rel=1e-7, max_iters=100000)))
@@ -52,7 +51,7 @@ class ProvenInfeasible(InfeasibleError):
         super().__init__(message, family, proof=f"a solver's certificate ({message})")
 
 
-def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=None):
+def solve(problem, accept=None, chain=None, instances=None):
     """Solve ``problem`` through the chain until an answer passes ``accept``.
 
     Parameters
@@ -63,9 +62,6 @@ def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=N
         reason for rejecting the point (then the next solver is tried).
     chain : sequence of (solver name, options) or None
         Defaults to :data:`SOLVER_CHAIN`.
-    accept_inaccurate : bool
-        Also pass ``optimal_inaccurate`` answers to ``accept`` (for programs whose every answer
-        is certified independently afterwards).
     instances : dict of str to cvxpy Solver, optional
         Solver interfaces to use in place of the named ones (e.g. the cut-adding interfaces of
         :mod:`cslqr_lib.sls.cutsolvers`).
@@ -84,7 +80,6 @@ def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=N
         No solver produced an accepted answer.
     """
     chain = SOLVER_CHAIN if chain is None else tuple(chain)
-    good = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) if accept_inaccurate else (cp.OPTIMAL,)
     tried = []
     for i, (name, opts) in enumerate(chain):
         try:
@@ -97,7 +92,7 @@ def solve(problem, accept=None, chain=None, accept_inaccurate=False, instances=N
         status = problem.status
         if status == cp.INFEASIBLE:        # a certificate the solver checked to its tolerances
             raise ProvenInfeasible(f"{name}: {status}")
-        if status not in good:
+        if status != cp.OPTIMAL:
             tried.append(f"{name}: status {status}")
             continue
         reason = accept() if accept is not None else ""

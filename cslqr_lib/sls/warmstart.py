@@ -28,7 +28,8 @@ the constant radii ``r_x, r_u`` replaced by a per-step bound ``beta_t >= ||w_hat
   ``t = 1..H`` and inputs ``t = 0..H-1``, and the terminal condition ``X_H <= r_T``.
 
 The program bounds ``||F_j Phi||_1`` by ``(|F_j| |Phi|) 1`` (exact for boxes, conservative
-otherwise); :func:`certify` re-checks with the exact norms.
+otherwise); :func:`certify` re-checks with the exact norms (the numpy side:
+:mod:`cslqr_lib.sls.warmstart_tube`).
 
 For fixed ``beta`` all of this is convex (an SOCP with the LQR-type objective
 ``sum_t |Q^1/2 x_bar_t|^2 + |R^1/2 u_bar_t|^2 + sigma_w^2 ||disturbance response||_F^2``).
@@ -39,6 +40,30 @@ pass, exact by causality); each iterate stays feasible for the
 next problem, so the tube shrinks monotonically (a fixed-point iteration). The
 terminal condition is enforced with a penalised slack until it can be met; the
 returned design has zero slack and is re-checked in numpy.
+
+What it shares with the engine, and what it cannot
+--------------------------------------------------
+* **Solver policy** (:mod:`cslqr_lib.sls.solver`): every solve goes through
+  :func:`cslqr_lib.sls.solver.solve` under the engine's rule: an ``optimal`` status *and* a
+  numpy re-check of the point (here: the responses re-derived by the exact recursion meet the
+  tube condition and the robust polytope rows at the loaded tube, within the engine's
+  :data:`cslqr_lib.sls.loop.FEAS_TOL` normalised); an inaccurate status is never accepted.
+  Only the chain's entries differ (:data:`cslqr_lib.sls.solver.WARM_START_CHAIN`): with the
+  engine's :data:`~cslqr_lib.sls.solver.SOLVER_CHAIN` Clarabel's default steps stall on this
+  program and every tube iteration falls through to SCS (measured: 3-7 times slower on the
+  Figure 1a starts, same designs to 1e-5).
+* **Program cache**: the compiled program is kept in the engine's one cache
+  (:mod:`cslqr_lib.sls.compiled`).
+* **Not the engine's program** (:func:`cslqr_lib.sls.program.build`), because the decision
+  variables differ in kind: the engine's program is the stationary FIR response
+  ``Phi(1..L)`` of (3.4) with its tail ``V``, the L1 term against ``tau`` and the H-infinity
+  level; this one is the *time-varying* response ``Phi[t, s]`` (``H (H+1) / 2`` blocks) with a
+  per-step tube ``beta`` and a terminal box, and it has neither a tail, nor ``tau``, nor an
+  H-infinity term (a finite horizon has no infinite-horizon norm to bound).
+* **Not the engine's cut loop** (:func:`cslqr_lib.sls.loop.solve`), which exists to certify
+  the H-infinity term by cuts; with no such term each tube iterate is one conic solve. The
+  tube iteration is this design's outer search (as the search over ``tau`` is the
+  synthesis's), over a quantity the engine's program does not have.
 
 Hand-over (Figure 1a)
 ---------------------
@@ -55,14 +80,17 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
-from ..validation import as_positive_int, as_vector, check_type
-from ..errors import InfeasibleError, SearchInconclusiveError
-from . import rows, solver
+from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
 from ..model.problem import ConstrainedLQR, sqrt_psd
 from ..model.systems import Uncertainty
+from ..validation import as_positive_int, as_vector, check_type
+from . import rows, solver
+from .compiled import cached
+from .loop import FEAS_TOL
+from .program import MARGIN
 from .warmstart_control import SwitchedController, WarmStartController
+from .warmstart_tube import certify, exact_phi_x, tightest_tube, tube_bounds, violations
 
-MARGIN = 1e-6        # relative margin on every right-hand side (solver tolerance)
 SLACK_WEIGHT = 1e2
 
 
@@ -206,18 +234,6 @@ class _Program:
         return phi_u
 
 
-_PROGRAMS = {}
-
-
-def _bounds(phi_x, phi_u, x0, beta):
-    """numpy ``X_t`` (t = 0..H) and ``U_t`` (t = 0..H-1) for block arrays (module docstring)."""
-    def per_t(blocks):
-        a = np.abs(np.einsum("tsij,j->tsi", blocks[:, :1], x0))[:, 0]          # (T, rows)
-        s = np.einsum("tsij,s->ti", np.abs(blocks[:, 1:]), beta)              # (T, rows)
-        return (a + s).max(axis=1)
-    return per_t(phi_x), per_t(phi_u)
-
-
 def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-3):
     """Design the finite-horizon robust warm-start controller.
 
@@ -249,7 +265,8 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
     InfeasibleError
         When ``terminal_radius < sigma_w`` (no design can end in the terminal box).
     SearchInconclusiveError
-        When the tube iteration found no certified design (nothing is proven then).
+        When the tube iteration found no certified design, a solve that every solver failed
+        included (nothing is proven then).
     """
     check_type(prob, "prob", ConstrainedLQR)
     check_type(uncertainty, "uncertainty", Uncertainty)
@@ -267,11 +284,9 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
     A, B, x0 = prob.system.A, prob.system.B, as_vector(prob.x0, "x0", n)
     eA, eB = uncertainty.eps_A_inf, uncertainty.eps_B_inf
     Qh, Rh = sqrt_psd(prob.Q), sqrt_psd(prob.R)
-    key = (n, d, H, prob.X.F.tobytes(), prob.X.F.shape, prob.U.F.tobytes(), prob.U.F.shape,
-           Qh.tobytes(), Rh.tobytes())
-    if key not in _PROGRAMS:
-        _PROGRAMS[key] = _Program(n, d, H, prob.X.F, prob.U.F, Qh, Rh)
-    prog = _PROGRAMS[key]
+    key = ("warm start", n, d, H, prob.X.F.tobytes(), prob.X.F.shape, prob.U.F.tobytes(),
+           prob.U.F.shape, Qh.tobytes(), Rh.tobytes())
+    prog = cached(key, lambda: _Program(n, d, H, prob.X.F, prob.U.F, Qh, Rh))
     P = prog.par
     P["A"].value, P["B"].value = A, B
     P["Kx"].value = np.kron(np.eye(H + 1), x0[:, None])
@@ -286,18 +301,31 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
     r_x, r_u = prob.X.linf_radius(), prob.U.linf_radius()
     beta = np.full(H, prob.sigma_w + eA * r_x + eB * r_u)      # Appendix B's constant bound
     best, reason = None, "no solve"
+
+    def accept():
+        # the engine's rule: the point, re-derived exactly, meets the families of the program
+        # at the tube loaded into it
+        phi_u = prog.responses()
+        worst = max(v for _, _, v in violations(prob, uncertainty, exact_phi_x(A, B, phi_u, H),
+                                                 phi_u, P["beta"].value))
+        return (f"returned a point violating the tube or the polytopes by {worst:.2e} "
+                "(normalised)" if worst > FEAS_TOL else "")
+
     for it in range(1, max_iter + 1):
         P["beta"].value = beta * (1 - MARGIN)
         try:
-            solver.solve(prog.problem, chain=solver.WARM_START_CHAIN, accept_inaccurate=True)
+            solver.solve(prog.problem, accept, chain=solver.WARM_START_CHAIN)
         except solver.ProvenInfeasible:
             reason = "the robust state/input constraints cannot be met with the current tube"
             break
+        except SolverFailedError as exc:
+            reason = str(exc)
+            break
         phi_u = prog.responses()
-        phi_x = _exact_phi_x(A, B, phi_u, H)
+        phi_x = exact_phi_x(A, B, phi_u, H)
         new = tightest_tube(phi_x, phi_u, x0, prob.sigma_w, eA, eB)
         res = WarmStartResult(prob, uncertainty, H, phi_x, phi_u, np.concatenate([[np.max(np.abs(x0))], new]),
-                              *_bounds(phi_x, phi_u, x0, new), terminal_radius, it)
+                              *tube_bounds(phi_x, phi_u, x0, new), terminal_radius, it)
         reason = certify(res)
         if not reason:
             best = res
@@ -310,80 +338,6 @@ def warm_start(prob, uncertainty, H=20, *, terminal_radius, max_iter=30, tol=1e-
             f"(eps_inf = {eA:g}, {eB:g}); no certified design was found (the tube iteration is "
             "not a proof that none exists); reduce ||x0|| or eps, raise H or the terminal radius")
     return best
-
-
-def tightest_tube(phi_x, phi_u, x0, sigma_w, eps_A_inf, eps_B_inf):
-    """The smallest ``beta`` meeting the tube condition for these responses.
-
-    ``beta_t = sigma_w + eps_A X_{t-1} + eps_B U_{t-1}``, where ``X_{t-1}``, ``U_{t-1}`` use
-    ``beta_1, ..., beta_{t-1}`` only (strict causality), so one forward pass is exact.
-
-    Parameters
-    ----------
-    phi_x : numpy.ndarray, shape (H+1, H+1, n, n)
-    phi_u : numpy.ndarray, shape (H, H+1, d, n)
-    x0 : numpy.ndarray, shape (n,)
-    sigma_w : float
-    eps_A_inf, eps_B_inf : float
-        Infinity-norm error budgets.
-
-    Returns
-    -------
-    numpy.ndarray, shape (H,)
-        ``beta_1, ..., beta_H``.
-    """
-    H = phi_u.shape[0]
-    beta = np.zeros(H)
-    ax = np.abs(np.einsum("tij,j->ti", phi_x[:, 0], x0))            # (H+1, n)
-    au = np.abs(np.einsum("tij,j->ti", phi_u[:, 0], x0))            # (H, d)
-    rx = np.abs(phi_x[:, 1:]).sum(axis=3)                            # (H+1, H, n): row l1 per block
-    ru = np.abs(phi_u[:, 1:]).sum(axis=3)                            # (H, H, d)
-    for t in range(1, H + 1):
-        X = (ax[t - 1] + rx[t - 1, :t - 1].T @ beta[:t - 1]).max()
-        U = (au[t - 1] + ru[t - 1, :t - 1].T @ beta[:t - 1]).max()
-        beta[t - 1] = (sigma_w + eps_A_inf * X + eps_B_inf * U) * (1 + 1e-9)   # strict margin
-    return beta
-
-
-def _exact_phi_x(A, B, phi_u, H):
-    """``Phi_x[t, s]`` from ``Phi_u`` by the recursion (module docstring), exactly."""
-    n = A.shape[0]
-    phi_x = np.zeros((H + 1, H + 1, n, n))
-    for s in range(H + 1):
-        phi_x[s, s] = np.eye(n)
-        for t in range(s, H):
-            phi_x[t + 1, s] = A @ phi_x[t, s] + B @ phi_u[t, s]
-    return phi_x
-
-
-def certify(res):
-    """Re-check a design in numpy.
-
-    Parameters
-    ----------
-    res : WarmStartResult
-
-    Returns
-    -------
-    str
-        ``""`` when every condition holds, else what fails.
-    """
-    prob, unc, H = res.problem, res.uncertainty, res.H
-    x0, beta = prob.x0, res.beta[1:]
-    X, U = _bounds(res.phi_x, res.phi_u, x0, beta)
-    tube = prob.sigma_w + unc.eps_A_inf * X[:H] + unc.eps_B_inf * U
-    if np.any(tube > beta):
-        return f"tube condition fails by {np.max(tube - beta):.2e}"
-    for F, b, blocks, t0 in ((prob.X.F, prob.X.b, res.phi_x[1:], 1), (prob.U.F, prob.U.b, res.phi_u, 0)):
-        FB = np.einsum("jr,tsrc->tsjc", F, blocks)
-        val = (np.einsum("tjc,c->tj", FB[:, 0], x0)
-               + np.einsum("tsj,s->tj", np.abs(FB[:, 1:]).sum(axis=3), beta))
-        if np.any(val > b):
-            return f"robust polytope constraint fails by {np.max(val - b):.2e}"
-    if X[H] > res.terminal_radius:
-        return (f"the terminal bound ||x_H||_inf <= {X[H]:.3g} exceeds the terminal radius "
-                f"{res.terminal_radius:.3g}")
-    return ""
 
 
 __all__ = ["SwitchedController", "WarmStartController", "WarmStartResult", "certify",

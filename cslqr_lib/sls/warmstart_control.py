@@ -4,8 +4,35 @@ after ``H`` steps."""
 import numpy as np
 
 
-class WarmStartController:
-    """``u_t = sum_{s<=t} Phi_u[t, s] w_hat_s`` with ``w_hat`` from the nominal model.
+class _Stepped:
+    """A controller run one step at a time from ``t = 0``: the one ``reset``/``step`` of both
+    controllers below; each supplies ``_restart()`` and ``_input(x)`` (the input ``u_t`` for the
+    measured ``x_t``, with ``self.t`` still at ``t``)."""
+
+    def reset(self):
+        """Start again at ``t = 0``."""
+        self._restart()
+        self.t = 0
+
+    def step(self, x):
+        """The input ``u_t`` for the measured state ``x_t``; then ``t`` advances by one.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+
+        Returns
+        -------
+        numpy.ndarray, shape (d,)
+        """
+        u = self._input(np.asarray(x, dtype=float))
+        self.t += 1
+        return u
+
+
+class WarmStartController(_Stepped):
+    """``u_t = sum_{s<=t} Phi_u[t, s] w_hat_s`` with ``w_hat`` from the nominal model; ``step``
+    raises ``RuntimeError`` once ``t = H``.
 
     Parameters
     ----------
@@ -20,34 +47,21 @@ class WarmStartController:
         self.H = self.phi_u.shape[0]
         self.reset()
 
-    def reset(self):
-        """Start again at ``t = 0`` (forget the disturbance estimates)."""
-        self.t, self._w, self._prev = 0, [], None
+    def _restart(self):
+        self._w, self._prev = [], None            # forget the disturbance estimates
 
-    def step(self, x):
-        """The input ``u_t`` for the measured state ``x_t`` (``RuntimeError`` once ``t = H``).
-
-        Parameters
-        ----------
-        x : array_like, shape (n,)
-
-        Returns
-        -------
-        numpy.ndarray, shape (d,)
-        """
+    def _input(self, x):
         if self.t >= self.H:
             raise RuntimeError(f"the warm start has horizon H = {self.H}; hand over to the "
                                "infinite-horizon controller (SwitchedController)")
-        x = np.asarray(x, dtype=float)
         w = x if self.t == 0 else x - self.A @ self._prev[0] - self.B @ self._prev[1]
         self._w.append(w)
         u = sum(self.phi_u[self.t, s] @ self._w[s] for s in range(self.t + 1))
         self._prev = (x, u)
-        self.t += 1
         return u
 
 
-class SwitchedController:
+class SwitchedController(_Stepped):
     """Warm start for ``H`` steps, then ``after``, started afresh from ``x_H`` (its ``x0``).
 
     Parameters
@@ -61,24 +75,9 @@ class SwitchedController:
         self.warm, self.after = warm, after
         self.reset()
 
-    def reset(self):
-        """Reset both controllers and start again at ``t = 0``."""
+    def _restart(self):
         self.warm.reset()
         self.after.reset()
-        self.t = 0
 
-    def step(self, x):
-        """The input for the measured state: the warm start's for ``t < H``, then ``after``'s.
-
-        Parameters
-        ----------
-        x : array_like, shape (n,)
-
-        Returns
-        -------
-        numpy.ndarray, shape (d,)
-        """
-        self.t += 1
-        if self.t <= self.warm.H:
-            return self.warm.step(x)
-        return self.after.step(x)
+    def _input(self, x):
+        return self.warm.step(x) if self.t < self.warm.H else self.after.step(x)
