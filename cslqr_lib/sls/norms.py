@@ -3,6 +3,12 @@
 Taps are arrays of shape (L, p, m) with ``taps[0] = G_1`` (the paper's
 ``Phi(1)``). The H2 and L1 norms are exact; :func:`hinf_norm` returns a
 *certified upper bound* on the H-infinity norm (Section 1.2 defines all three).
+
+Arguments are checked once, where they enter: each public function validates its taps
+(:func:`cslqr_lib.validation.as_taps`) and then works through the module's underscore functions,
+which take taps already checked (a finite float array of shape (L, p, m)) and never check them
+again, so one :func:`hinf_bounds` call checks its taps once however many frequency chunks it
+evaluates.
 """
 import warnings
 
@@ -87,7 +93,11 @@ def freq_response(taps, omegas):
     -------
     numpy.ndarray, shape (K, p, m), complex
     """
-    taps = as_taps(taps)
+    return _freq_response(as_taps(taps), omegas)
+
+
+def _freq_response(taps, omegas):
+    """:func:`freq_response` of checked taps (module docstring)."""
     k = np.arange(1, taps.shape[0] + 1)
     E = np.exp(-1j * np.outer(np.asarray(omegas, dtype=float), k))
     return np.einsum("wk,kpm->wpm", E, taps)
@@ -114,7 +124,11 @@ def sigma_on_grid(taps, n_grid):
     sigma : numpy.ndarray, shape (n_grid,)
         A lower bound on the norm at each point (not a certificate).
     """
-    taps = as_taps(taps)
+    return _sigma_on_grid(as_taps(taps), n_grid)
+
+
+def _sigma_on_grid(taps, n_grid):
+    """:func:`sigma_on_grid` of checked taps (module docstring)."""
     M = 2 * (n_grid - 1)
     padded = np.zeros((M,) + taps.shape[1:])
     padded[1:taps.shape[0] + 1] = taps
@@ -136,7 +150,7 @@ def _check_bracket_args(taps, rtol, n_grid, max_iter):
 def _sigma_at(taps, omegas):
     """``sigma_max(G(e^{jw}))`` at ``omegas``, in chunks that keep the memory bounded."""
     size = max(256, 2 ** 22 // (taps.shape[0] + taps.shape[1] * taps.shape[2]))
-    return np.concatenate([_sigma_max(freq_response(taps, omegas[i:i + size]))
+    return np.concatenate([_sigma_max(_freq_response(taps, omegas[i:i + size]))
                            for i in range(0, len(omegas), size)])
 
 
@@ -186,7 +200,7 @@ def hinf_bounds(taps, rtol=1e-4, n_grid=None, max_iter=60):
         return 0.0, 0.0, 0.0
     _finite(lip, taps)                       # sum_k k ||G_k||_2 bounds every value below
     n_grid = n_grid or max(257, 16 * L + 1)
-    omegas, sig = sigma_on_grid(taps, n_grid)
+    omegas, sig = _sigma_on_grid(taps, n_grid)
     radius = np.pi / (n_grid - 1) / 2
     best = int(np.argmax(sig))
     lower, w_best = float(sig[best]), float(omegas[best])
