@@ -42,6 +42,21 @@ def _interval(low, high, low_open, high_open):
     return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
 
 
+def _number(value, name, kind, what):
+    """The type check of :func:`as_real` and :func:`as_int`: an instance of ``kind``
+    (``numbers.Real`` or ``numbers.Integral``) that is not a bool."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, kind):
+        raise TypeError(f"{name} must be {what}, got {describe(value)}")
+
+
+def _inside(value, low, high, low_open=False, high_open=False):
+    """The range test of :func:`as_real` and :func:`as_int` (``None`` ends are unbounded)."""
+    low = -np.inf if low is None else low
+    high = np.inf if high is None else high
+    return not (value < low or value > high or (low_open and value == low)
+                or (high_open and value == high))
+
+
 def as_real(value, name, low=-np.inf, high=np.inf, low_open=False, high_open=False, hint=""):
     """A finite real number in a given interval (tolerances, budgets, levels).
 
@@ -70,14 +85,12 @@ def as_real(value, name, low=-np.inf, high=np.inf, low_open=False, high_open=Fal
     ValueError
         If it is NaN, infinite or outside the interval (the message states the interval).
     """
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {describe(value)}")
+    _number(value, name, numbers.Real, "a real number")
     value = float(value)
     where = _interval(low, high, low_open, high_open)
     if not np.isfinite(value):
         raise ValueError(f"{name} must be a finite number {where}, got {value!r}")
-    if value < low or value > high or (low_open and value == low) or \
-            (high_open and value == high):
+    if not _inside(value, low, high, low_open, high_open):
         raise ValueError(f"{name} must be a finite number {where}, got {value!r}{hint}")
     return value
 
@@ -170,9 +183,8 @@ def as_int(value, name, low=None, high=None, hint=""):
             ("" if high is None else f" <= {high}")
     else:
         what = f"an integer in [{low}, {high}]"
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be {what}, got {describe(value)}")
-    if (low is not None and value < low) or (high is not None and value > high):
+    _number(value, name, numbers.Integral, what)
+    if not _inside(value, low, high):
         raise ValueError(f"{name} must be {what}, got {value!r}{hint}")
     return int(value)
 
