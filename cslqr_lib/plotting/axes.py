@@ -1,9 +1,10 @@
-"""The one "new axes when ``ax`` is None" rule of every ``plot_*(..., ax=None) -> (fig, ax)``."""
+"""The one "new axes when ``ax`` is None" rule of every ``plot_*(..., ax=None) -> (fig, ax)``:
+each plotting module calls :func:`figure_axes` with its own default size (no per-module wrapper)."""
 import matplotlib.pyplot as plt
 import numpy as np
 
 
-def axes(ax, count=1, figsize=(5, 3.5)):
+def figure_axes(ax, count=1, figsize=(5, 3.5)):
     """``(fig, ax)``: the figure of the given axes, or a new figure with ``count`` axes in a row.
 
     Parameters

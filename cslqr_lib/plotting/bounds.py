@@ -8,11 +8,7 @@ import math
 
 import matplotlib.pyplot as plt
 import numpy as np
-from .axes import axes
-
-
-def _axes(ax, figsize=(5, 3.5)):
-    return axes(ax, figsize=figsize)
+from .axes import figure_axes
 
 
 def _applies_line(ax, x, y, applies, **kw):
@@ -41,7 +37,7 @@ def plot_suboptimality(sweeps, ax=None, lqr=True):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax)
     first = next(iter(sweeps.values()))
     eps = [ev.eps for ev in first]
     _applies_line(ax, eps, [ev.thm41.terms["formula"] for ev in first],
@@ -84,7 +80,7 @@ def plot_outcome_bars(evaluation, ax=None):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax)
     names, vals, ok = [], [], []
     for i, o in enumerate(evaluation.outcomes):
         names.append(f"actual #{i + 1}")
@@ -134,7 +130,7 @@ def plot_estimation(result, ax=None, bound=None, label=None, color="C0"):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax)
     q25, med, q75 = result.quartiles()
     Ts = result.Ts
     ax.fill_between(Ts, q25, q75, color=color, alpha=0.25)
@@ -169,7 +165,7 @@ def plot_ratio_scaling(ratios, medians, ax=None, labels=None):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax)
     ratios = np.asarray(ratios, dtype=float)
     items = medians.items() if isinstance(medians, dict) else enumerate(medians)
     for i, (name, m) in enumerate(items):
@@ -203,7 +199,7 @@ def plot_learning_trajectories(x, r_x, ax=None, max_lines=30):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax)
     for traj in np.asarray(x)[:max_lines]:
         ax.plot(traj[:, 0], traj[:, 1], lw=0.5, alpha=0.6)
     ax.plot([-r_x, r_x, r_x, -r_x, -r_x], [-r_x, -r_x, r_x, r_x, -r_x], "k-", lw=1.2,
@@ -238,7 +234,7 @@ def plot_constraint_use(x, u, r_x, r_u, ax=None, worst=None, max_lines=20):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax)
     x, u = np.asarray(x), np.asarray(u)
     for i in range(min(max_lines, x.shape[0])):
         ax.plot(np.abs(x[i]).max(axis=1) / r_x, color="C0", lw=0.4, alpha=0.5)
@@ -277,7 +273,7 @@ def plot_small_ball(a, probabilities, bound, ax=None, exact=None, label="Monte C
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax)
     ax.plot(a, probabilities, "o", ms=3, label=label)
     if exact is not None:
         ax.plot(a, exact, "-", lw=1, label="exact (uniform)")
@@ -328,7 +324,7 @@ def plot_reduction_map(grid, r_x_values, x0_norms, ax=None):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax, figsize=(6, 4))
+    fig, ax = figure_axes(ax, figsize=(6, 4))
     nx, ny = len(r_x_values), len(x0_norms)
     for i in range(ny):
         for j in range(nx):

@@ -6,7 +6,7 @@ Each ``plot_*(..., ax=None)`` draws on the given axes (a new figure when None) a
 LearningHistory`. Designs are drawn against the data collected before them (0 for the first).
 """
 import numpy as np
-from .axes import axes
+from .axes import figure_axes
 
 BUDGET_LABELS = (r"$\epsilon_{A,2}$", r"$\epsilon_{B,2}$", r"$\epsilon_{A,\infty}$",
                  r"$\epsilon_{B,\infty}$")
@@ -14,8 +14,7 @@ BUDGET_STYLES = (dict(color="C0", ls="-"), dict(color="C1", ls="-"),
                  dict(color="C0", ls="--"), dict(color="C1", ls="--"))
 
 
-def _axes(ax, count=1, figsize=None):
-    return axes(ax, count, figsize or (4.5 * count, 3.4))
+FIGSIZE = (4.5, 3.4)    # a new figure of one panel
 
 
 def plot_ce_comparison(comparison, runs, axes=None):
@@ -36,7 +35,7 @@ def plot_ce_comparison(comparison, runs, axes=None):
     -------
     (Figure, sequence of Axes)
     """
-    fig, axes = _axes(axes, 2, figsize=(10, 3.6))
+    fig, axes = figure_axes(axes, 2, figsize=(10, 3.6))
     ax1, ax2 = axes
     order = np.argsort(comparison.ce_ratios.max(axis=1))
     idx = np.arange(len(order))
@@ -83,7 +82,7 @@ def plot_coverage(coverage, axes=None):
     -------
     (Figure, sequence of Axes)
     """
-    fig, axes = _axes(axes, 2, figsize=(10, 3.8))
+    fig, axes = figure_axes(axes, 2, figsize=(10, 3.8))
     ax1, ax2 = axes
     for j, (label, style) in enumerate(zip(BUDGET_LABELS, BUDGET_STYLES)):
         ax1.loglog(coverage.errors[..., j].ravel(), coverage.bounds[..., j].ravel(),
@@ -141,7 +140,7 @@ def plot_loop_budgets(stacked, ax=None, prior_line=True, proposals=None):
     -------
     (Figure, Axes)
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     x = np.median(stacked["samples"], axis=0)
     for j, (label, style) in enumerate(zip(BUDGET_LABELS, BUDGET_STYLES)):
         _band(ax, x, stacked["budgets"][..., j], style["color"], label, ls=style["ls"],
@@ -172,7 +171,7 @@ def plot_loop_costs(stacked, ax=None):
     -------
     (Figure, Axes)
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     x = np.median(stacked["samples"], axis=0)
     _band(ax, x, stacked["bounds"], "C3", r"certified bound $\hat J/(1-\gamma)$ on $J$")
     _band(ax, x, stacked["running_costs"], "C0", "actual cost (excitation incl.)")
@@ -204,7 +203,7 @@ def plot_loop_margins(history, ax=None, stacked=None):
     -------
     (Figure, Axes)
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     X, U = history.episodes[0].result.problem.X, history.episodes[0].result.problem.U
     k0 = 0
     stages = list(history.episodes) + [history.final_stage]

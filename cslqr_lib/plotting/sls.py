@@ -6,11 +6,10 @@ computes anything beyond what it is given (python-control's split between
 import numpy as np
 
 from ..analysis.tube import box_rows
-from .axes import axes
+from .axes import figure_axes
 
 
-def _axes(ax, figsize=(5, 3.2)):
-    return axes(ax, figsize=figsize)
+FIGSIZE = (5, 3.2)      # a new figure of one panel
 
 
 def plot_responses(phi_x, phi_u, ax=None, title=None):
@@ -33,7 +32,7 @@ def plot_responses(phi_x, phi_u, ax=None, title=None):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     phi_x, phi_u = np.asarray(phi_x), np.asarray(phi_u)
     t = np.arange(1, phi_x.shape[0] + 1)
     for i in range(phi_x.shape[1]):
@@ -80,7 +79,7 @@ def plot_tube(tube, coordinate, polytope=None, ax=None, label="worst case", colo
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     i = int(coordinate)
     ax.fill_between(tube.k, tube.lower[:, i], tube.upper[:, i], color=color, alpha=alpha,
                     step=None, label=label)
@@ -131,7 +130,7 @@ def plot_trajectories(trajectories, coordinate=0, signal="x", polytope=None, ax=
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     for n_, tr in enumerate(trajectories):
         y = (tr.x if signal == "x" else tr.u)[:, coordinate]
         ax.plot(np.arange(y.size), y, color=color, alpha=alpha, lw=0.9,
@@ -166,7 +165,7 @@ def plot_phase(trajectories, X=None, ax=None, color="C1", alpha=0.6, label=None)
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     for n_, tr in enumerate(trajectories):
         ax.plot(tr.x[:, 0], tr.x[:, 1], color=color, alpha=alpha, lw=0.9,
                 label=label if n_ == 0 else None)
@@ -199,7 +198,7 @@ def plot_landscape(land, ax=None, log=True):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax, figsize=(5.5, 4))
+    fig, ax = figure_axes(ax, figsize=(5.5, 4))
     obj = np.where(land.status == "ok", land.objective, np.nan)
     Z = np.log10(obj) if log else obj
     ax.set_facecolor("0.85")
@@ -242,7 +241,7 @@ def plot_curves(x, curves, ax=None, xlabel="", ylabel="", hline=None, logy=False
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     for name, y in curves.items():
         ax.plot(x, y, marker=marker, ms=3, lw=1.2, label=name)
     if hline is not None:
@@ -284,7 +283,7 @@ def plot_robust_panel(robust, nominal, coordinate, random=(), worst=(), polytope
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax)
+    fig, ax = figure_axes(ax, figsize=FIGSIZE)
     i = int(coordinate)
     plot_tube(robust, i, polytope=polytope, ax=ax, label=r"tightened $G^\tau$", color="C0",
               alpha=0.15, name=name)
@@ -321,7 +320,7 @@ def plot_gain_set(demo, ax=None):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    fig, ax = _axes(ax, figsize=(4.5, 3.6))
+    fig, ax = figure_axes(ax, figsize=(4.5, 3.6))
     inside = (demo.G <= demo.b).astype(float)
     ax.contourf(demo.k1, demo.k2, inside, levels=[-0.5, 0.5, 1.5], colors=["white", "C2"], alpha=0.5)
     ax.contour(demo.k1, demo.k2, demo.G, levels=[demo.b], colors="C2")
