@@ -1,4 +1,6 @@
-"""Is a controller that meets only the printed L1 bound ever unsafe? (errata.md, erratum 1.)
+"""errata.md, erratum 1, part 2 of 2, *the consequence*: is a controller that meets only the
+printed L1 bound ever unsafe on a true system in the budget? (Part 1, the bounds themselves
+compared, is :mod:`cslqr_lib.theory.erratum`.)
 
 * :func:`margins`: the exact worst case of a controller on one true system, against the
   constraints ``b`` and against the tightened tube ``G^tau`` that Theorem 3.1's argument claims

@@ -1,4 +1,4 @@
-"""errata.md, erratum 1, demonstrated: the L1 robustness bound printed in (3.2)/(3.3),
+"""errata.md, erratum 1, part 1 of 2, *the bounds*: the L1 robustness bound printed in (3.2)/(3.3),
 ``||Delta_hat||_L1 <= ||[eps_A Phi_x; eps_B Phi_u]||_L1`` (a *max* over the two
 blocks), against the sound bound ``eps_A ||Phi_x||_L1 + eps_B ||Phi_u||_L1``.
 
@@ -7,8 +7,10 @@ blocks), against the sound bound ``eps_A ||Phi_x||_L1 + eps_B ||Phi_u||_L1``.
 * :func:`feasibility_limit`: the largest eps at which (3.6) can be feasible under
   each bound (the smallest achievable L1 term must stay below 1).
 
-The search for a true system on which a controller that meets only the printed bound fails is
-:mod:`cslqr_lib.theory.counterexample`.
+Part 2, *the consequence* (does a controller that meets only the printed bound ever fail on a
+true system in the budget? the exact worst case and a search of the eps-ball), is
+:mod:`cslqr_lib.theory.counterexample`. The two are split by kind: numbers of the bounds here,
+closed-loop worst cases there (together they exceed one module's size).
 """
 from dataclasses import dataclass
 
