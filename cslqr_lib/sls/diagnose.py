@@ -192,8 +192,7 @@ def inconclusive(design, tau_min, window, tried, failures):
 def _nominal_rows(design):
     """``""`` when the nominal FIR problem (no model error) is feasible; otherwise which rows
     cannot be met (:func:`_rows_that_bind` on the nominal program)."""
-    # The design's nominal twin (same data, no model error), built by the design's own class.
-    nominal = type(design)(design.prob, design.L, None, design.sigma_eta, chain=design.chain)
+    nominal = design.nominal()
     base = nominal.numbers()
     try:
         nominal.solve(base)

@@ -194,6 +194,16 @@ class Design:
         """
         return relaxed(self.numbers(a, gamma), b)
 
+    def nominal(self):
+        """The same design without model error (Proposition 2.1 on ``prob.system``, ``V = 0``):
+        the first suspect when the robust one is infeasible (:mod:`cslqr_lib.sls.diagnose`).
+
+        Returns
+        -------
+        Design
+        """
+        return Design(self.prob, self.L, None, self.sigma_eta, chain=self.chain)
+
     def solve(self, numbers, **kw):
         """:func:`cslqr_lib.sls.loop.solve` on this design's program with this chain.
 
