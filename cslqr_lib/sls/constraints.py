@@ -1,7 +1,7 @@
 """The worst-case constraint functions of Proposition 2.1 and their robust
 tightenings (3.2), (3.5), evaluated directly with numpy on FIR taps.
 
-These are independent of the cvxpy formulation in :mod:`cslqr_lib.sls.rows`:
+These are independent of the cvxpy formulation in :mod:`cslqr_lib.sls.program_rows`:
 the synthesis checks every returned solution with them, and tests compare
 them with brute force over disturbance vertices.
 """

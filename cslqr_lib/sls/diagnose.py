@@ -9,7 +9,7 @@ from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from ..validation import MAX_FIR_LENGTH, as_bool, as_positive_int, check_type
-from . import loop, rows, solver
+from . import loop, program_rows, solver
 from .constraints import l1_robustness
 from .program import MARGIN, fir_state_responses
 from .solver import ProvenInfeasible
@@ -55,8 +55,8 @@ def smallest_tau(prob, uncertainty, L, paper_l1=False):
         A, B = cp.Parameter((n, n)), cp.Parameter((n, d))
         eA, eB = cp.Parameter(nonneg=True), cp.Parameter(nonneg=True)
         Yx, Yu, W = cp.Variable((n, L * n)), cp.Variable((d, L * n)), cp.Variable((n, n))
-        term, cons = rows.l1_term(Yx, Yu, W, eA, eB, paper_l1)
-        cons += rows.fir_dynamics(Yx, Yu, W, A, B, 1.0, L)
+        term, cons = program_rows.l1_term(Yx, Yu, W, eA, eB, paper_l1)
+        cons += program_rows.fir_dynamics(Yx, Yu, W, A, B, 1.0, L)
         _PROGRAMS[key] = (cp.Problem(cp.Minimize(term), cons), A, B, eA, eB, Yu)
     problem, A, B, eA, eB, Yu = _PROGRAMS[key]
     A.value, B.value = prob.system.A, prob.system.B

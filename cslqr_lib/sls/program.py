@@ -37,7 +37,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
 
-from . import cutsolvers, rows
+from . import cutsolvers, program_rows
 from .compiled import cached
 from .cuts import CutBank
 
@@ -328,7 +328,7 @@ def build(st, F_x, F_u):
         s_lo=cp.Parameter(nonneg=True, name="s_lo"), s_hi=cp.Parameter(nonneg=True, name="s_hi"),
     )
     var = dict(Y_x=Yx, Y_u=Yu, s=s, W=W)
-    cons = rows.fir_dynamics(Yx, Yu, W, P["A"], P["B"], s, L) + [s >= P["s_lo"], s <= P["s_hi"]]
+    cons = program_rows.fir_dynamics(Yx, Yu, W, P["A"], P["B"], s, L) + [s >= P["s_lo"], s <= P["s_hi"]]
     if not st.tail:
         cons.append(W == 0)
     if st.objective == "excitation":
@@ -339,7 +339,7 @@ def build(st, F_x, F_u):
         rhs_x, rhs_u = P["b_x"] * s, P["b_u"] * s
     tightening = []
     for Y, F, rhs, k0 in ((Yx, F_x, rhs_x, 1), (Yu, F_u, rhs_u, 0)):
-        c, t_rows = rows.polytope_rows(F, Y, P["x0"], rhs, P["sigma"], P["c_tau"], L, k0)
+        c, t_rows = program_rows.polytope_rows(F, Y, P["x0"], rhs, P["sigma"], P["c_tau"], L, k0)
         cons += c
         tightening += t_rows
     prog_kw = {}
@@ -348,7 +348,7 @@ def build(st, F_x, F_u):
                  eps_B_inf=cp.Parameter(nonneg=True, name="eps_B_inf"),
                  tau=cp.Parameter(nonneg=True, name="tau"),
                  p1=cp.Parameter(nonneg=True, name="p1"), p0=cp.Parameter(nonneg=True, name="p0"))
-        l1, c = rows.l1_term(Yx, Yu, W, P["eps_A_inf"], P["eps_B_inf"], st.paper_l1)
+        l1, c = program_rows.l1_term(Yx, Yu, W, P["eps_A_inf"], P["eps_B_inf"], st.paper_l1)
         l1_con = l1 <= P["tau"] * s
         cons += c + [l1_con]
         # h bounds the H-infinity cuts, which the solver interfaces add as raw cone rows

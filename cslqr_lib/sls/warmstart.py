@@ -84,7 +84,7 @@ from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
 from ..model.problem import ConstrainedLQR, sqrt_psd
 from ..model.systems import Uncertainty
 from ..validation import as_positive_int, as_vector, check_type
-from . import rows, solver
+from . import program_rows, solver
 from .compiled import cached
 from .loop import FEAS_TOL
 from .program import MARGIN
@@ -203,12 +203,12 @@ class _Program:
             if s == 0:
                 continue
             cost = cost + P["noise_weight"] * (cp.sum_squares(Q_half @ Xs) + cp.sum_squares(R_half @ Us))
-            Sx, cx = rows.abs_bound(Xs)
-            Su, cu = rows.abs_bound(Us)
+            Sx, cx = program_rows.abs_bound(Xs)
+            Su, cu = program_rows.abs_bound(Us)
             cons += cx + cu
             for k, (absF, _, on_x) in fams.items():
                 S, T = (Sx, H + 1 - s) if on_x else (Su, H - s)
-                r = absF @ S @ rows.block_sums(T, n)                   # (rows, T)
+                r = absF @ S @ program_rows.block_sums(T, n)                   # (rows, T)
                 total[k] = total[k] + P["beta"][s - 1] * cp.hstack([np.zeros((absF.shape[0], s)), r])
         for k in ("Fx", "Ix"):      # x_H also carries w_hat_H through Phi_x[H,H] = I
             absF = fams[k][0]

@@ -1,4 +1,5 @@
-"""The constraint rows that every convex program of the engine is built from.
+"""The constraint rows (cvxpy) that every convex program of the engine is built from; the same
+constraint functions evaluated in numpy on given taps are :mod:`cslqr_lib.sls.constraints`.
 
 Each function returns cvxpy constraints (and, where useful, the expression it bounds) for one
 constraint family of the paper, written once and shared by the synthesis program
