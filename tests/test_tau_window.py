@@ -5,6 +5,7 @@ two of them. :func:`cslqr_lib.sls.search.locate_window` settles the rest of ``[t
 relaxations ``R(a, b)`` (L1 level ``b``, tightening at ``a``), so that ``InfeasibleError`` comes
 with a proof and a search that can neither find nor exclude a window says so.
 """
+import dataclasses
 import math
 
 import control as ct
@@ -14,7 +15,8 @@ import pytest
 import cslqr_lib as cl
 from cslqr_lib.sls.constraints import max_violation
 from cslqr_lib.sls.loop import FEAS_TOL
-from cslqr_lib.sls.search import locate_window, minimise_over_tau
+from cslqr_lib.sls.search import RELAX_RTOL, SEARCH_RTOL, TauSearch, locate_window, minimise_over_tau
+from cslqr_lib.sls.solver import ProvenInfeasible
 
 
 def interval_oracle(lo, hi):
@@ -64,6 +66,65 @@ def test_a_relaxation_that_never_excludes_leaves_the_search_unsettled():
     small = locate_window(lambda t: (math.inf, math.nan), lambda a, b: 0.0, 0.3, {},
                           max_relaxations=5)           # or by the budget
     assert small.n_relaxations == 5 and small.unsettled
+
+
+@dataclasses.dataclass(frozen=True)
+class _Numbers:
+    tau: float
+    c_tau_rate: float
+    a: float          # stands for the tightening, fixed at the left end in R(a, b)
+
+
+class _Point:
+    def __init__(self, value, slope):
+        self.value, self.slope, self.n_solves = value, slope, 2
+
+
+def interval_program(lo, hi, fail_below=None):
+    """The ``solve``/``numbers`` pair TauSearch drives, for a program feasible exactly on
+    ``[lo, hi]``: ``numbers(t)`` is a dict, ``solve`` raises like loop.solve (ProvenInfeasible
+    outside the window, SolverFailedError below ``fail_below``)."""
+    calls = []
+
+    def numbers(t):
+        return _Numbers(tau=t, c_tau_rate=1.0, a=t)
+
+    def solve(nb, rtol, slope=False):
+        calls.append((nb, rtol, slope))
+        a, b = nb.a, nb.tau                           # R(a, b) keeps a's tightening, b's level
+        if fail_below is not None and a < fail_below:
+            raise cl.SolverFailedError("injected")
+        if not (a <= hi and b >= lo):
+            raise ProvenInfeasible("injected")
+        c = (lo + hi) / 2
+        calls[-1] += ("point",)
+        return _Point((a - c) ** 2 + 1, 2 * (a - c))
+    return solve, numbers, calls
+
+
+def test_tau_search_finds_a_window_between_the_probes_by_its_relaxations():
+    """The closure shared by synthesize and largest_sigma_eta: the probes miss the window,
+    the relaxations (tau = b, c_tau_rate = 0, at rtol RELAX_RTOL) locate it, the search restarts
+    there and every solve is counted."""
+    solve, numbers, calls = interval_program(0.4312, 0.4315)
+    search = TauSearch(lambda nb, **kw: solve(nb, **kw), numbers, n_chain=4)
+    t = search.run(0.1)
+    assert t is not None and 0.4312 <= t <= 0.4315 and t in search.points
+    assert search.window is not None and search.window.tau is not None
+    relaxations = [c[0] for c in calls if c[1] == RELAX_RTOL]
+    assert relaxations and all(nb.c_tau_rate == 0.0 for nb in relaxations)
+    assert all(c[2] for c in calls if c[1] == SEARCH_RTOL)           # exact solves: with slope
+    points = sum(1 for c in calls if c[-1] == "point")
+    assert search.n_solves == len(calls) + points       # 2 per point returned, 1 per proof
+
+
+def test_tau_search_treats_failed_solves_as_edges():
+    solve, numbers, _ = interval_program(0.2, 0.9, fail_below=0.5)
+    search = TauSearch(lambda nb, **kw: solve(nb, **kw), numbers, n_chain=4)
+    t = search.run(0.1)
+    assert t is not None and t >= 0.5                   # found where the solves work
+    assert search.failures and all(f < 0.5 for f in search.failures)
+    assert all(search.evaluations[f][0] == math.inf for f in search.failures)
 
 
 def mass_spring(x0_position, eps=0.002):
