@@ -90,3 +90,17 @@ def test_errors():
     with pytest.raises(cl.InfeasibleError) as err:
         largest_sigma_eta(*_prob(0.1), L)
     assert err.value.family == "L1 robustness (tau)"
+
+
+def test_window_proven_empty_by_the_search_itself():
+    """Large 2-norm budgets: no tau meets the H-infinity level, no probe is feasible and the
+    relaxations of the excitation program prove every tau empty; that proof is (3.6)'s at
+    sigma_eta = 0 (this program's feasible set contains it), reported without a second search."""
+    prob, _ = _prob(0.01)
+    unc = cl.Uncertainty(0.6, 0.6, 0.01, 0.01)
+    with pytest.raises(cl.InfeasibleError) as err:
+        largest_sigma_eta(prob, unc, L)
+    assert "even with sigma_eta = 0" in str(err.value)
+    assert "intervals covering" in err.value.proof
+    # the family that cl.synthesize(prob, L, uncertainty=unc) names (measured: its own search)
+    assert err.value.family == "state/input polytope G^tau: state and input rows"

@@ -39,8 +39,7 @@ from ..errors import InfeasibleError, SearchInconclusiveError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from . import constraints as cons
-from . import loop
-from .diagnose import smallest_tau
+from . import diagnose, loop
 from .program import S_MAX, get_program
 from .search import TauSearch
 from .solver import SOLVER_CHAIN
@@ -208,7 +207,7 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
         tau = as_unit_interval(tau, "tau")
         evals = {tau: search.evaluate(tau)}
     else:
-        tau_min = smallest_tau(prob, uncertainty, L, paper_l1)
+        tau_min = diagnose.smallest_tau(prob, uncertainty, L, paper_l1)
         if tau_min >= 1:
             raise InfeasibleError(
                 f"L1 robustness (tau): the smallest achievable L1 term is {tau_min:.3f} >= 1 at "
@@ -222,6 +221,12 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
         sig, tau_used = supported_sigma_eta(prob, uncertainty, pt.phi_x, pt.phi_u, pt.V, paper_l1)
         if best is None or sig > best[0]:
             best = (sig, tau_used, pt)
+    if best is None and search.window is not None and not search.window.unsettled:
+        # Every tau proven empty for this program, whose feasible set contains that of (3.6) at
+        # sigma_eta = 0 (t = 1/sigma_w): that proof is the synthesis's, no second search needed.
+        _no_excitation(prob, uncertainty, L, tau, paper_l1,
+                       proven=diagnose.infeasibility(design, tau_min=tau_min,
+                                                     window=search.window))
     if best is None or best[0] < 0:
         _no_excitation(prob, uncertainty, L, tau, paper_l1)
     sig, tau_used, pt = best
@@ -233,12 +238,16 @@ def largest_sigma_eta(prob, uncertainty, L, paper_l1=False, tau=None):
                             tau_evaluations=tried)
 
 
-def _no_excitation(prob, uncertainty, L, tau, paper_l1):
+def _no_excitation(prob, uncertainty, L, tau, paper_l1, proven=None):
     """Raise the error of a largest-excitation search that found no ``sigma_eta >= 0``: the
     synthesis at ``sigma_eta = 0`` decides, so that infeasibility is claimed only with its proof
     (:func:`cslqr_lib.synthesize`); if that synthesis succeeds, the search missed it and says so.
+    ``proven``: the synthesis's :class:`cslqr_lib.InfeasibleError`, already proven (the search's
+    own window proof), so no synthesis is run.
     """
     try:
+        if proven is not None:
+            raise proven
         synthesize(prob, L, uncertainty=uncertainty, tau=tau, paper_l1=paper_l1)
     except InfeasibleError as exc:
         raise InfeasibleError(
