@@ -22,7 +22,9 @@ program (:mod:`cslqr_lib.sls.program`) with the objective ``"excitation"``: ``s 
 like an infeasible one; when no probe is feasible the relaxations ``R(a, b)`` of
 :func:`cslqr_lib.sls.search.locate_window` look for the window, sound here too since ``rho``
 only multiplies nonnegative norms). When no ``tau`` supports ``sigma_eta >= 0``, the synthesis
-at ``sigma_eta = 0`` decides and its proof is the one reported.
+at ``sigma_eta = 0`` decides and its proof is the one reported; when the relaxations already
+proved every ``tau`` empty, that proof is (3.6)'s too (this program's feasible set contains that
+of (3.6) at ``sigma_eta = 0``, with ``t = 1/sigma_w``) and no second search is run.
 
 Every returned value is certified in numpy from the responses themselves (the
 dynamics re-imposed by recursion, the L1 term, a certified H-infinity bound and
