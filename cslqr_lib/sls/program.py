@@ -26,10 +26,10 @@ constraint of (3.6) is homogeneous of degree one in ``(Y, s)`` and ``J(Y) = s J(
 :data:`MARGIN` on every right-hand side, so that the returned point meets the exact constraints
 when :mod:`cslqr_lib.sls.loop` re-checks it in numpy.
 
-The H-infinity norm enters through second-order-cone cuts (:mod:`cslqr_lib.sls.cuts`), added
-to the compiled problem as raw cone rows by the solver interfaces of
-:mod:`cslqr_lib.sls.cutsolvers` (so that no cut costs compilation time); ``||W||_2`` is held
-exactly (``sigma_max``).
+The H-infinity norm enters through second-order-cone cuts (:mod:`cslqr_lib.sls.cuts`), added to
+the compiled problem as raw cone rows by the interfaces of :mod:`cslqr_lib.sls.cutsolvers` (no
+cut costs compilation time); ``||W||_2`` is held exactly (``sigma_max``). Compiled programs are
+kept in the engine's one cache (:mod:`cslqr_lib.sls.compiled`).
 """
 from dataclasses import dataclass, field
 
@@ -37,7 +37,8 @@ import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
 
-from . import cutsolvers, rows
+from . import cutsolvers, program_rows
+from .compiled import cached
 from .cuts import CutBank
 
 CUT_SLOTS = 32       # second-order-cone H-infinity cuts held at once (they cost no compilation)
@@ -327,7 +328,7 @@ def build(st, F_x, F_u):
         s_lo=cp.Parameter(nonneg=True, name="s_lo"), s_hi=cp.Parameter(nonneg=True, name="s_hi"),
     )
     var = dict(Y_x=Yx, Y_u=Yu, s=s, W=W)
-    cons = rows.fir_dynamics(Yx, Yu, W, P["A"], P["B"], s, L) + [s >= P["s_lo"], s <= P["s_hi"]]
+    cons = program_rows.fir_dynamics(Yx, Yu, W, P["A"], P["B"], s, L) + [s >= P["s_lo"], s <= P["s_hi"]]
     if not st.tail:
         cons.append(W == 0)
     if st.objective == "excitation":
@@ -338,7 +339,7 @@ def build(st, F_x, F_u):
         rhs_x, rhs_u = P["b_x"] * s, P["b_u"] * s
     tightening = []
     for Y, F, rhs, k0 in ((Yx, F_x, rhs_x, 1), (Yu, F_u, rhs_u, 0)):
-        c, t_rows = rows.polytope_rows(F, Y, P["x0"], rhs, P["sigma"], P["c_tau"], L, k0)
+        c, t_rows = program_rows.polytope_rows(F, Y, P["x0"], rhs, P["sigma"], P["c_tau"], L, k0)
         cons += c
         tightening += t_rows
     prog_kw = {}
@@ -347,7 +348,7 @@ def build(st, F_x, F_u):
                  eps_B_inf=cp.Parameter(nonneg=True, name="eps_B_inf"),
                  tau=cp.Parameter(nonneg=True, name="tau"),
                  p1=cp.Parameter(nonneg=True, name="p1"), p0=cp.Parameter(nonneg=True, name="p0"))
-        l1, c = rows.l1_term(Yx, Yu, W, P["eps_A_inf"], P["eps_B_inf"], st.paper_l1)
+        l1, c = program_rows.l1_term(Yx, Yu, W, P["eps_A_inf"], P["eps_B_inf"], st.paper_l1)
         l1_con = l1 <= P["tau"] * s
         cons += c + [l1_con]
         # h bounds the H-infinity cuts, which the solver interfaces add as raw cone rows
@@ -374,9 +375,6 @@ def build(st, F_x, F_u):
     return prog
 
 
-_CACHE = {}
-
-
 def get_program(st, F_x, F_u):
     """The compiled program for this structure and these polytope rows (cached per process).
 
@@ -390,18 +388,5 @@ def get_program(st, F_x, F_u):
     -------
     Program
     """
-    key = (st, F_x.shape, F_x.tobytes(), F_u.shape, F_u.tobytes())
-    if key not in _CACHE:
-        _CACHE[key] = build(st, F_x, F_u)
-    return _CACHE[key]
-
-
-def compiled_programs():
-    """How many programs this process has compiled (for benchmarks: changing numbers must not
-    add any).
-
-    Returns
-    -------
-    int
-    """
-    return len(_CACHE)
+    return cached((st, F_x.shape, F_x.tobytes(), F_u.shape, F_u.tobytes()),
+                  lambda: build(st, F_x, F_u))
