@@ -1,14 +1,29 @@
 """The engine's one cache of compiled programs: each cvxpy program is built and compiled once per
-process for what fixes its compilation (sizes, constant matrices) and then re-solved with new
-numbers through its Parameters. Used by :func:`cslqr_lib.sls.program.get_program` (the program
-of (3.6) and its variants) and by the finite-horizon warm start (:mod:`cslqr_lib.sls.warmstart`).
-"""
+process and thread for what fixes its compilation (sizes, constant matrices) and then re-solved
+with new numbers through its Parameters. Used by :func:`cslqr_lib.sls.program.get_program` (the
+program of (3.6) and its variants), by the smallest-tau LP (:func:`cslqr_lib.sls.diagnose.
+smallest_tau`) and by the finite-horizon warm start (:mod:`cslqr_lib.sls.warmstart`).
 
-_CACHE = {}
+**One cache per thread.** A solve loads numbers into the program's Parameters and then runs the
+solver on them; two threads sharing one program (a threaded Dask worker, a notebook running a
+sweep in threads) would overwrite each other's numbers between the two steps, and Clarabel's
+solver object refuses concurrent use ("Already mutably borrowed"). Each thread therefore
+compiles its own copy (a few hundred milliseconds once per thread); processes have their own
+memory anyway.
+"""
+import threading
+
+_LOCAL = threading.local()
+
+
+def _cache():
+    if not hasattr(_LOCAL, "programs"):
+        _LOCAL.programs = {}
+    return _LOCAL.programs
 
 
 def cached(key, build_program):
-    """The program under ``key``, built by ``build_program()`` the first time.
+    """The program under ``key`` for this thread, built by ``build_program()`` the first time.
 
     Parameters
     ----------
@@ -20,16 +35,17 @@ def cached(key, build_program):
     -------
     object
     """
-    if key not in _CACHE:
-        _CACHE[key] = build_program()
-    return _CACHE[key]
+    programs = _cache()
+    if key not in programs:
+        programs[key] = build_program()
+    return programs[key]
 
 
 def compiled_programs():
-    """How many programs this process has compiled (benchmarks: new numbers must add none).
+    """How many programs this thread has compiled (benchmarks: new numbers must add none).
 
     Returns
     -------
     int
     """
-    return len(_CACHE)
+    return len(_cache())

@@ -10,14 +10,12 @@ from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from ..validation import MAX_FIR_LENGTH, as_bool, as_positive_int, check_type
 from . import loop, program_rows, solver
+from .compiled import cached
 from .constraints import l1_robustness
 from .program import MARGIN, fir_state_responses
 from .solver import ProvenInfeasible
 
 LOOSER = 10.0        # the other family's right-hand sides this many times larger (messages)
-
-_PROGRAMS = {}
-
 
 def smallest_tau(prob, uncertainty, L, paper_l1=False):
     """The smallest value of the L1 term of (3.6) over all FIR responses of length ``L`` (the
@@ -50,15 +48,15 @@ def smallest_tau(prob, uncertainty, L, paper_l1=False):
     check_type(uncertainty, "uncertainty", Uncertainty)
     L, paper_l1 = as_positive_int(L, "L", MAX_FIR_LENGTH), as_bool(paper_l1, "paper_l1")
     n, d = prob.n, prob.d
-    key = (n, d, L, paper_l1)
-    if key not in _PROGRAMS:
+    def build():
         A, B = cp.Parameter((n, n)), cp.Parameter((n, d))
         eA, eB = cp.Parameter(nonneg=True), cp.Parameter(nonneg=True)
         Yx, Yu, W = cp.Variable((n, L * n)), cp.Variable((d, L * n)), cp.Variable((n, n))
         term, cons = program_rows.l1_term(Yx, Yu, W, eA, eB, paper_l1)
         cons += program_rows.fir_dynamics(Yx, Yu, W, A, B, 1.0, L)
-        _PROGRAMS[key] = (cp.Problem(cp.Minimize(term), cons), A, B, eA, eB, Yu)
-    problem, A, B, eA, eB, Yu = _PROGRAMS[key]
+        return cp.Problem(cp.Minimize(term), cons), A, B, eA, eB, Yu
+
+    problem, A, B, eA, eB, Yu = cached(("smallest_tau", n, d, L, paper_l1), build)
     A.value, B.value = prob.system.A, prob.system.B
     eA.value, eB.value = uncertainty.eps_A_inf, uncertainty.eps_B_inf
 
