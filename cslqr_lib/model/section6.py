@@ -36,7 +36,7 @@ def double_integrator(dt=0.1):
     LinearSystem
     """
     dt = as_positive(dt, "dt")
-    return LinearSystem(np.array([[1.0, dt], [0.0, 1.0]]), np.array([[0.0], [1.0]]))
+    return LinearSystem(np.array([[1.0, dt], [0.0, 1.0]]), np.array([[0.0], [1.0]]), dt)
 
 
 def true_system():

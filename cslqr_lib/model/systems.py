@@ -5,12 +5,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import as_matrix, as_nonneg, as_real, as_rng, check_type
+from ..validation import as_matrix, as_nonneg, as_positive, as_real, as_rng, check_type
+from .conversion import from_statespace
 
 
 @dataclass(frozen=True)
 class LinearSystem:
     """Discrete-time system ``x_{k+1} = A x_k + B u_k + w_k`` (eq. 1.1).
+
+    The whole state is measured and a controller sets ``u``; every feedback in this library has
+    the sign convention ``u_k = +K x_k`` (a gain from ``control.dlqr``, which means
+    ``u = -K x``, must be passed as ``-K``).
 
     Attributes
     ----------
@@ -18,10 +23,14 @@ class LinearSystem:
         State matrix.
     B : numpy.ndarray, shape (n, d)
         Input matrix.
+    dt : float or None
+        Sample time in seconds, when known (kept by :meth:`from_control`, handed back by
+        ``to_statespace``); ``None``: unspecified. Nothing in the design depends on it.
     """
 
     A: np.ndarray
     B: np.ndarray
+    dt: float = None
 
     def __post_init__(self):
         A = as_matrix(self.A, "A")
@@ -33,6 +42,47 @@ class LinearSystem:
                              f"{A.shape}), got shape {B.shape}")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
+        if self.dt is not None:
+            object.__setattr__(self, "dt", as_positive(self.dt, "dt"))
+
+    @classmethod
+    def from_control(cls, sys, dt=None):
+        """The plant of a python-control ``StateSpace`` (discrete as is, continuous sampled).
+
+        A discrete ``sys`` is taken as it is (its ``A``, ``B`` and sample time); a continuous one
+        ``dx/dt = A_c x + B_c u`` is discretised by zero-order hold at ``dt``:
+        ``[[A, B], [0, I]] = expm([[A_c, B_c], [0, 0]] dt)`` (the input held constant over each
+        sample; ``control.c2d(sys, dt, "zoh")`` computes the same). Only ``A`` and ``B`` are used:
+        the method is state feedback on the measured state (eq. 1.1), so ``sys.C`` must be the
+        identity and ``sys.D`` zero. The disturbance ``w_k`` of (1.1) enters the *discrete*
+        state directly; bound it (``sigma_w``) at the sample time used.
+
+        Parameters
+        ----------
+        sys : control.StateSpace
+            The plant, continuous (``sys.dt == 0``) or discrete (``sys.dt > 0`` or ``True``).
+        dt : float or None
+            Sample time, ``> 0``: required for a continuous ``sys``; for a discrete one it may
+            be omitted, must equal ``sys.dt`` when that is a number, and names the sample time
+            when ``sys.dt is True`` (unspecified).
+
+        Returns
+        -------
+        LinearSystem
+            ``(A, B)`` of the discrete plant, with ``dt`` its sample time (``None`` when unknown).
+
+        Raises
+        ------
+        TypeError
+            If ``sys`` is not a ``control.StateSpace`` (a ``TransferFunction``: convert it with
+            ``control.ss``, and choose the boxes for that realisation's states).
+        ValueError
+            If ``sys`` has NaN or inf entries, ``C`` is not the identity or ``D`` not zero, a
+            continuous ``sys`` comes without ``dt``, ``dt`` differs from a discrete ``sys.dt``,
+            or the timebase is unspecified (``sys.dt is None``).
+        """
+        A, B, dt = from_statespace(sys, dt)
+        return cls(A, B, dt)
 
     @property
     def n(self):
@@ -170,4 +220,4 @@ def _shift(system, uncertainty, rng, sign):
     rng = as_rng(rng)
     dA = _scaled_error(system.A.shape, uncertainty.eps_A_2, uncertainty.eps_A_inf, rng)
     dB = _scaled_error(system.B.shape, uncertainty.eps_B_2, uncertainty.eps_B_inf, rng)
-    return LinearSystem(system.A + sign * dA, system.B + sign * dB)
+    return LinearSystem(system.A + sign * dA, system.B + sign * dB, system.dt)
