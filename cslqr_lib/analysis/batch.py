@@ -145,7 +145,7 @@ def worst_case_peaks(controller, system, X, U, x0, sigma_w, sigma_eta, tol=1e-10
     Parameters
     ----------
     controller : SLSController, SynthesisResult or array_like, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``: pass ``-K``).
     system : LinearSystem
         The plant.
     X : Polytope

@@ -53,7 +53,7 @@ def vertex_worst_case(system, controller, x0, sigma_w, F, horizon, signal="x"):
     system : LinearSystem
         The plant the controller runs on.
     controller : SLSController or numpy.ndarray, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``: pass ``-K``).
     x0 : array_like, shape (n,)
         Initial condition.
     sigma_w : float
@@ -157,7 +157,7 @@ def exact_worst_case(system, controller, x0, sigma_w, F, T=400, signal="x"):
     system : LinearSystem
         The plant, e.g. a true system in the uncertainty set.
     controller : SLSController or numpy.ndarray, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``: pass ``-K``).
     x0 : array_like, shape (n,)
         Initial condition.
     sigma_w : float
@@ -210,7 +210,7 @@ def worst_case_trajectory(system, controller, x0, sigma_w, F_j, k, T=None, signa
     system : LinearSystem
         The plant.
     controller : SLSController or numpy.ndarray, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``: pass ``-K``).
     x0 : array_like, shape (n,)
         Initial condition.
     sigma_w : float

@@ -24,6 +24,7 @@ from ..validation import as_matrix, as_positive_int, check_type
 from ..sls.norms import hinf_bounds
 from ..model.problem import sqrt_psd
 from ..model.systems import LinearSystem
+from .gain_sign import warn_if_negated
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,8 @@ def closed_loop(controller, system):
     Parameters
     ----------
     controller : SLSController, SynthesisResult or array_like, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``'s gain is
+        for ``u = -K x``: pass ``-K``; the obvious case warns, :mod:`.gain_sign`).
     system : LinearSystem
         The plant (e.g. the true system ``(A*, B*)``).
 
@@ -123,6 +125,8 @@ def closed_loop(controller, system):
         raise ValueError(f"the controller maps R^{D_K.shape[1]} to R^{D_K.shape[0]} but the "
                          f"system has n = {n}, d = {d}")
     m = A_K.shape[0]
+    if m == 0 and not hasattr(controller, "matrices") and not hasattr(controller, "controller"):
+        warn_if_negated(D_K, system)
     A_cl = np.block([[system.A + system.B @ D_K, system.B @ C_K], [B_K, A_K]])
     B_w = np.vstack([np.eye(n), np.zeros((m, n))])
     B_eta = np.vstack([system.B, np.zeros((m, d))])
@@ -140,7 +144,7 @@ def responses(controller, system, n_taps):
     Parameters
     ----------
     controller : SLSController, SynthesisResult or array_like, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``: pass ``-K``).
     system : LinearSystem
         The plant.
     n_taps : int
@@ -175,7 +179,7 @@ def true_cost(controller, system, Q, R, method="lyapunov", tol=1e-13, max_taps=2
     Parameters
     ----------
     controller : SLSController, SynthesisResult or array_like, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``: pass ``-K``).
     system : LinearSystem
         The plant it runs on.
     Q : array_like, shape (n, n)
@@ -287,7 +291,7 @@ def controller_norms(controller, n, d, tol=1e-12):
     Parameters
     ----------
     controller : SLSController, SynthesisResult or array_like, shape (d, n)
-        The controller, or a static gain.
+        The controller, or a static gain ``K`` with ``u = +K x`` (``control.dlqr``: pass ``-K``).
     n : int
         State dimension.
     d : int

@@ -7,9 +7,10 @@ import numpy as np
 
 from ..validation import as_matrix, as_vector, check_type, describe
 from ..model.systems import LinearSystem
+from .gain_sign import warn_if_negated
 
 
-@dataclass
+@dataclass(repr=False)
 class Trajectory:
     """A simulated trajectory.
 
@@ -24,10 +25,18 @@ class Trajectory:
     x: np.ndarray
     u: np.ndarray
 
+    def __repr__(self):
+        T, n = self.u.shape[0], self.x.shape[1]
+        with np.errstate(invalid="ignore"):
+            peak = np.nanmax(np.abs(self.x)) if np.isfinite(self.x).any() else np.nan
+        return (f"Trajectory({T} steps, n = {n}, d = {self.u.shape[1]}, max |x|_inf = "
+                f"{peak:.4g}; x of shape {self.x.shape}, u of shape {self.u.shape})")
 
-def _controller_step(controller, n, d):
+
+def _controller_step(controller, system):
     """``step(x) -> u`` of ``controller`` (reset), checked against the plant's ``n`` and ``d``,
     and whether its outputs need checking (those of a static gain do not)."""
+    n, d = system.n, system.d
     if callable(getattr(controller, "step", None)) and callable(getattr(controller, "reset", None)):
         dims = (getattr(controller, "n", n), getattr(controller, "d", d))
         if dims != (n, d):
@@ -44,6 +53,7 @@ def _controller_step(controller, n, d):
         K = as_matrix(controller, "controller", (d, n))
     except TypeError:
         raise TypeError(f"controller must be {want}, got {describe(controller)}") from None
+    warn_if_negated(K, system, stacklevel=4)
     return (lambda x: K @ x), False
 
 
@@ -68,7 +78,7 @@ def _diverged(x, u, k):
 
 
 def simulate(system, controller, x0, w, eta=None):
-    """Simulate ``x_{k+1} = A x_k + B u_k + w_k`` with ``u_k = (K x)_k + eta_k``.
+    """Simulate ``x_{k+1} = A x_k + B u_k + w_k`` with ``u_k = +(K x)_k + eta_k``.
 
     Parameters
     ----------
@@ -76,11 +86,13 @@ def simulate(system, controller, x0, w, eta=None):
         The plant (e.g. the true system).
     controller : object or array_like, shape (d, n)
         An object with ``reset()`` and ``step(x) -> u`` (e.g. ``SLSController``; its ``n`` and
-        ``d`` must be the system's), or a static gain.
+        ``d`` must be the system's), or a static gain ``K`` with ``u = +K x`` (a gain from
+        ``control.dlqr``, ``u = -K x``, must be passed as ``-K``; a warning names the obvious
+        case).
     x0 : array_like, shape (n,)
         Initial condition.
     w : array_like, shape (T, n)
-        Disturbances.
+        Disturbances, one row per step (python-control's ``(n, T)`` layout transposed).
     eta : array_like, shape (T, d), or None
         Excitation (none when ``None``).
 
@@ -96,6 +108,9 @@ def simulate(system, controller, x0, w, eta=None):
 
     Warns
     -----
+    UserWarning
+        For a static gain with ``A + B K`` unstable but ``A - B K`` stable (the sign of
+        ``control.dlqr``'s gain, :func:`~cslqr_lib.analysis.gain_sign.warn_if_negated`).
     RuntimeWarning
         When the closed loop diverges until the state overflows: the warning names the step
         ``k`` where ``x_k`` first became inf or NaN; the simulation stops there (the controller
@@ -107,7 +122,7 @@ def simulate(system, controller, x0, w, eta=None):
     w = as_matrix(w, "w", (None, n))
     T = w.shape[0]
     eta = np.zeros((T, d)) if eta is None else as_matrix(eta, "eta", (T, d))
-    step, check = _controller_step(controller, n, d)
+    step, check = _controller_step(controller, system)
     x = np.empty((T + 1, n))
     u = np.empty((T, d))
     x[0] = x0

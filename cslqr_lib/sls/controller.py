@@ -3,11 +3,16 @@ realisation (Section 3.3, via Theorem 2 of Anderson et al., "System level
 synthesis", Annual Reviews in Control 2019)."""
 import numpy as np
 
-from ..validation import as_taps, as_vector
+from ..validation import as_positive, as_taps, as_vector
 
 
 class SLSController:
     """The dynamic state feedback ``u = Phi_u Phi_x^{-1} x`` for FIR taps.
+
+    Sign convention: ``u_k = +(K x)_k``, the output is *added* to the plant's input (the
+    library's convention everywhere, eq. 5.1). python-control's ``dlqr`` returns the gain of
+    ``u = -K x``; python-control's ``feedback`` is negative by default: close the loop with
+    ``control.feedback(P, self.to_statespace(), sign=1)``.
 
     Implementation (Anderson et al., Thm 2): with ``z Phi_x = I + sum_{t>=2}
     Phi_x(t) z^{-(t-1)}``, the internal signal ``delta = (z Phi_x)^{-1} x``
@@ -21,6 +26,8 @@ class SLSController:
         State responses, ``phi_x[0] = I``.
     phi_u : array_like, shape (L, d, n)
         Input responses.
+    dt : float or None
+        The plant's sample time, ``> 0`` (handed to :meth:`to_statespace`), or ``None``.
 
     Raises
     ------
@@ -29,7 +36,8 @@ class SLSController:
         ``phi_x[0] != I``.
     """
 
-    def __init__(self, phi_x, phi_u):
+    def __init__(self, phi_x, phi_u, dt=None):
+        self.dt = None if dt is None else as_positive(dt, "dt")
         self.phi_x = as_taps(phi_x, "phi_x")
         self.L, self.n = self.phi_x.shape[0], self.phi_x.shape[1]
         if self.phi_x.shape[2] != self.n:
@@ -56,6 +64,7 @@ class SLSController:
         Returns
         -------
         numpy.ndarray, shape (d,)
+            The input ``u_k = +(K x)_k`` (added to the plant's input, no minus sign).
         """
         Lm = self.L - 1
         delta = as_vector(x, "x", self.n) - np.einsum("tij,tj->i", self.phi_x[1:], self._past)
@@ -87,12 +96,32 @@ class SLSController:
         C_K = Cu - D_K @ Cx
         return A_K, B_K, C_K, D_K
 
-    def to_statespace(self):
-        """A ``control.StateSpace`` (dt=True) with input x and output u.
+    def to_statespace(self, dt=None):
+        """A ``control.StateSpace``: input the plant's state ``x``, output its input ``u = +K x``.
+
+        Signals are named as python-control names them (``inputs``/``outputs``/``states`` of
+        ``control.ss``): inputs ``x[0..n-1]``, outputs ``u[0..d-1]`` and the controller's own
+        states ``xi[0..(L-1)n-1]`` (the past ``delta`` of the realisation). The sign is ``+``:
+        with the plant ``P = control.ss(A, B, numpy.eye(n), 0, dt)`` the closed loop of this
+        library is ``control.feedback(P, K, sign=1)`` (python-control's default ``sign=-1``
+        would be ``u = -K x``, a different, generally unstable loop).
+
+        Parameters
+        ----------
+        dt : float or None
+            Sample time, ``> 0``; default the controller's ``dt`` (the plant's, set by
+            :meth:`cslqr_lib.SynthesisResult.controller`), and ``True`` (discrete, sample time
+            unspecified, python-control's convention) when neither is known.
 
         Returns
         -------
         control.StateSpace
+            Discrete, ``(A_K, B_K, C_K, D_K)`` of :meth:`matrices`.
         """
         import control
-        return control.ss(*self.matrices(), dt=True)
+        dt = self.dt if dt is None else as_positive(dt, "dt")
+        return control.ss(*self.matrices(), dt=True if dt is None else dt,
+                          inputs=[f"x[{i}]" for i in range(self.n)],
+                          outputs=[f"u[{i}]" for i in range(self.d)],
+                          states=[f"xi[{i}]" for i in range((self.L - 1) * self.n)],
+                          name="SLS controller")

@@ -29,6 +29,7 @@ from . import constraints as cons
 from . import diagnose, loop
 from .diagnose import smallest_tau
 from .program import Numbers, Structure, get_program
+from .result_base import ResultBase
 from .search import TauSearch, relaxed
 from .solver import SOLVER_CHAIN, ProvenInfeasible
 
@@ -37,8 +38,8 @@ FINAL_RTOL = 1e-4     # relative tolerance of the solve at the chosen tau (those
                       # search: SEARCH_RTOL, RELAX_RTOL of cslqr_lib.sls.search)
 
 
-@dataclass
-class SynthesisResult:
+@dataclass(repr=False)                  # the short repr, summary() and controller(): ResultBase
+class SynthesisResult(ResultBase):
     """A synthesised controller and its certificates.
 
     Attributes
@@ -95,16 +96,6 @@ class SynthesisResult:
     sigma_w_eff: float = 0.0
     lower: float = math.nan
     info: dict = field(default_factory=dict)
-
-    def controller(self):
-        """The controller ``K = Phi_u Phi_x^-1`` (:class:`cslqr_lib.SLSController`).
-
-        Returns
-        -------
-        SLSController
-        """
-        from .controller import SLSController
-        return SLSController(self.phi_x, self.phi_u)
 
 
 class Design:
