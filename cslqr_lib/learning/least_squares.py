@@ -57,14 +57,23 @@ def as_trajectory(x, u, n=None, d=None):
             raise DataError(f"{name} must be a non-empty 2-D array ({fix}), got shape {arr.shape}; "
                             "reshape it, e.g. with np.atleast_2d(...).T for a scalar signal",
                             reason="shape")
+    if x.shape[1] == u.shape[1] + 1 and x.shape[1] > x.shape[0]:
+        # python-control's (n, T) layout: one more column than u, fewer time steps than states
+        raise DataError(f"x and u look transposed (x of shape {x.shape}, u of shape {u.shape}: "
+                        "one more column than u, python-control's (n, T) layout); transposed? "
+                        "pass shape (T+1, n) and (T, d): x.T and u.T", reason="shape")
     if x.shape[0] != u.shape[0] + 1:
+        fix = ("u transposed? pass shape (T, d): u.T" if u.shape[1] == x.shape[0] - 1 else
+               "x transposed? pass shape (T+1, n): x.T" if x.shape[1] == u.shape[0] + 1 else
+               "pass x[:len(u) + 1]")
         raise DataError(f"x must have one more row than u (x_0..x_T and u_0..u_{{T-1}}), got "
-                        f"x of shape {x.shape} and u of shape {u.shape}; pass x[:len(u) + 1]",
-                        reason="shape")
+                        f"x of shape {x.shape} and u of shape {u.shape}; {fix}", reason="shape")
     for name, arr, want in (("x", x, n), ("u", u, d)):
         if want is not None and arr.shape[1] != want:
+            hint = (f"; transposed? pass shape {arr.shape[::-1]} ({name}.T)"
+                    if arr.shape[0] == want else "")
             raise DataError(f"{name} must have {want} columns (the controller's dimension), got "
-                            f"shape {arr.shape}", reason="shape")
+                            f"shape {arr.shape}{hint}", reason="shape")
     for name, arr in (("x", x), ("u", u)):
         bad = ~np.isfinite(arr)
         if bad.any():

@@ -68,10 +68,18 @@ def check_finite(arr, name):
     return arr
 
 
+def _fits(shape, got):
+    return len(shape) == len(got) and all(w is None or w == g for w, g in zip(shape, got))
+
+
 def _check_shape(arr, name, shape):
     if shape is not None and any(w is not None and w != g for w, g in zip(shape, arr.shape)):
         want = tuple("*" if s is None else s for s in shape)
-        raise ValueError(f"{name} must have shape {want}, got {arr.shape}".replace("'", ""))
+        hint = ""
+        if arr.ndim == 2 and len(shape) == 2 and _fits(shape, arr.shape[::-1]):
+            # python-control lays signals out (n, T); this library one row per time step.
+            hint = f"; transposed? pass shape {arr.shape[::-1]} ({name}.T)"
+        raise ValueError(f"{name} must have shape {want}, got {arr.shape}{hint}".replace("'", ""))
 
 
 def as_matrix(value, name, shape=None):
