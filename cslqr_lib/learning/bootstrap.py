@@ -145,7 +145,7 @@ def joint_quantile(errors, confidence):
     return q * medians, q, medians
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class BootstrapResult:
     """What :func:`bootstrap_estimate` computed.
 
@@ -186,6 +186,12 @@ class BootstrapResult:
     def estimate(self):
         """``LinearSystem(A_hat, B_hat)``, the design model for the next synthesis."""
         return LinearSystem(self.A_hat, self.B_hat)
+
+    def __repr__(self):
+        u = self.uncertainty
+        return (f"BootstrapResult({self.method}, {self.errors.shape[0]} replicates, confidence "
+                f"{self.confidence:g}: eps_A_2 {u.eps_A_2:.3g}, eps_B_2 {u.eps_B_2:.3g}, "
+                f"eps_A_inf {u.eps_A_inf:.3g}, eps_B_inf {u.eps_B_inf:.3g})")
 
 
 def _check_options(rng, resample_eta, input_lags, min_length):
@@ -376,7 +382,8 @@ def bootstrap_uncertainty(x, u, confidence=0.95, n_boot=200, rng=None, controlle
     rng : numpy.random.Generator, int or None
         Randomness of the resampling.
     controller : SLSController, SynthesisResult, array_like, shape (d, n), or None
-        The ``K`` of (5.1) that generated the data (the closed-loop bootstrap), or None (the
+        The ``K`` of (5.1) that generated the data, ``u = +K x + eta`` (a ``control.dlqr`` gain
+        is ``-K`` here), for the closed-loop bootstrap; or None (the
         input-model bootstrap: ``K`` replaced by a fitted model of the inputs).
     method : {"closed-loop", "input-model", "fixed-design"} or None
         None chooses from ``controller``.

@@ -15,6 +15,7 @@ from ..model.systems import LinearSystem, Uncertainty
 from ..sls.synthesis import SynthesisResult
 from .bootstrap import BootstrapResult
 from .evaluation import Evaluation
+from .history_text import episode_repr, final_repr, history_repr, summary_repr, summary_text
 from .update import UpdateDecision
 
 #: ``action`` of a design that ran as designed, with the requested ``sigma_eta``.
@@ -29,7 +30,7 @@ def _budgets(unc):
     return [unc.eps_A_2, unc.eps_B_2, unc.eps_A_inf, unc.eps_B_inf]
 
 
-@dataclass
+@dataclass(repr=False)          # reprs: history_text (a few lines, not every array)
 class Episode:
     """One learning episode: what was designed, what ran, what the true system did.
 
@@ -97,8 +98,10 @@ class Episode:
         """Whether a new controller was designed for this episode."""
         return not self.action.startswith(KEPT)
 
+    __repr__ = episode_repr
 
-@dataclass
+
+@dataclass(repr=False)
 class FinalStage:
     """The unexcited robust controller (``sigma_eta = 0``) on the final estimate.
 
@@ -135,8 +138,10 @@ class FinalStage:
     trajectory: Trajectory = None
     evaluation: Evaluation = None
 
+    __repr__ = final_repr
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, repr=False)
 class LoopSummary:
     """The numbers of one loop, one row per design (episodes, then the final stage): small and
     picklable, what sweeps over trials return.
@@ -191,8 +196,10 @@ class LoopSummary:
         """The largest of the four budgets per design, shape (E+1,)."""
         return self.budgets.max(axis=1)
 
+    __repr__, __str__ = summary_repr, summary_text
 
-@dataclass
+
+@dataclass(repr=False)
 class LearningHistory:
     """Everything :func:`~cslqr_lib.learning.safe_loop.safe_learning_loop` did.
 
@@ -210,6 +217,8 @@ class LearningHistory:
     episodes: list
     final_stage: FinalStage
     settings: dict = field(default_factory=dict)
+
+    __repr__ = history_repr
 
     @property
     def final(self):
@@ -311,7 +320,12 @@ class LearningHistory:
         return x, np.vstack([e.trajectory.u for e in self.episodes])
 
     def summary(self):
-        """The :class:`LoopSummary` of this loop."""
+        """The :class:`LoopSummary` of this loop (``print(hist.summary())``: one line per design).
+
+        Returns
+        -------
+        LoopSummary
+        """
         stages = self._stages()
         evaluated = all(s.evaluation is not None for s in stages)
         nan = np.full(len(stages), math.nan)
