@@ -18,6 +18,7 @@ _EXPORTS = {
     "InfeasibleError": ".errors",
     "LearningHistory": ".learning.history",
     "LinearSystem": ".model.systems",
+    "Margins": ".results",
     "Polytope": ".model.polytope",
     "SLSController": ".sls.controller",
     "SearchInconclusiveError": ".errors",
@@ -49,8 +50,16 @@ _SUBPACKAGES = ("analysis", "figures", "learning", "model", "notebook", "plottin
 __all__ = sorted(_EXPORTS)
 
 
+# Names whose results carry res.true_cost / margins / tube: importing cslqr_lib.results attaches
+# those methods to SynthesisResult (they need analysis/, above sls/ where the class lives;
+# docs/architecture.md, "Results one call away"); res.plot comes with cslqr_lib.plotting.
+_RESULTS = {"SynthesisResult", "synthesize", "safe_learning_loop", "LearningHistory"}
+
+
 def __getattr__(name):
     """Import a public name (or a subpackage) on first access (PEP 562), then keep it."""
+    if name in _RESULTS:
+        importlib.import_module(".results", __name__)
     if name in _EXPORTS:
         value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
     elif name in _SUBPACKAGES:

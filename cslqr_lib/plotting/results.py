@@ -1,0 +1,44 @@
+"""``res.plot(...)``: one coordinate's worst-case tube of a :class:`~cslqr_lib.SynthesisResult`
+against its box (:func:`~cslqr_lib.plotting.sls.plot_tube` of ``res.tube(...)``), attached to the
+class by the facade (:mod:`cslqr_lib.results` says why). matplotlib is imported only when a plot
+is drawn, so that ``import cslqr_lib`` stays light."""
+from ..sls.synthesis import SynthesisResult
+from ..validation import as_choice, as_int
+
+
+def plot(self, system=None, coordinate=0, signal="x", horizon=None, ax=None):
+    """Draw the worst-case tube of one state or input coordinate against its constraint box.
+
+    Parameters
+    ----------
+    system : LinearSystem or None
+        ``None``: the design's certified tube; a system: the exact tube on it (``res.tube``).
+    coordinate : int
+        Which state (or input) coordinate, from 0.
+    signal : {"x", "u"}
+        States or inputs.
+    horizon : int or None
+        Last time ``k`` (default ``2 L``).
+    ax : matplotlib.axes.Axes or None
+        Where to draw (a new figure when None).
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    ax : matplotlib.axes.Axes
+    """
+    from .sls import plot_tube                  # (same layer; deferred: it imports matplotlib)
+    signal = as_choice(signal, "signal", ("x", "u"))
+    size = self.problem.n if signal == "x" else self.problem.d
+    coordinate = as_int(coordinate, "coordinate", 0, size - 1)
+    tube_x, tube_u = self.tube(system, horizon)
+    label = "certified tube (design)" if system is None else "exact tube on the system"
+    return plot_tube(tube_x if signal == "x" else tube_u, coordinate,
+                     polytope=self.problem.X if signal == "x" else self.problem.U, ax=ax,
+                     label=label, name=signal)
+
+
+def attach():
+    """Make :func:`plot` a method of :class:`~cslqr_lib.SynthesisResult` (the facade calls this
+    once, at import)."""
+    SynthesisResult.plot = plot
