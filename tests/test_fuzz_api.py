@@ -14,6 +14,7 @@ import re
 import signal
 import warnings
 
+import control as ct
 import numpy as np
 import pytest
 
@@ -73,6 +74,14 @@ def _data(T=80, seed=0):
 
 
 X_DATA, U_DATA = _data()
+RESULT = cl.synthesize(PROB, 5, uncertainty=UNC)                 # a robust design on DI
+DISCRETE = ct.ss(DI.A, DI.B, np.eye(2), 0, dt=0.1)
+CONTINUOUS = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], np.eye(2), 0)
+BAD_PLANTS = [("transfer_function", ct.tf([1.0], [1.0, 1.0])),
+              ("output_not_state", ct.ss(DI.A, DI.B, [[1.0, 0.0]], 0, dt=0.1)),
+              ("feedthrough", ct.ss(DI.A, DI.B, np.eye(2), [[1.0], [0.0]], dt=0.1)),
+              ("nan", ct.ss(np.full((2, 2), NAN), DI.B, np.eye(2), 0, dt=0.1)),
+              ("no_timebase", ct.ss(DI.A, DI.B, np.eye(2), 0, dt=None))]
 
 
 class _StepOnly:
@@ -140,6 +149,12 @@ def _unbound(cls, method, **init):
 ENTRIES = [
     ("LinearSystem", cl.LinearSystem, dict(A=DI.A, B=DI.B),
      dict(A=_matrix((2, 2)) + [("not_square", np.ones((2, 3)))], B=_matrix((2, 1)))),
+    ("LinearSystem[dt]", cl.LinearSystem, dict(A=DI.A, B=DI.B, dt=0.1),
+     dict(dt=_but(POSITIVE, "none"))),
+    ("LinearSystem.from_control", cl.LinearSystem.from_control, dict(sys=DISCRETE, dt=0.1),
+     dict(sys=_objects(DI) + BAD_PLANTS, dt=_but(POSITIVE, "none") + [("conflicting", 0.05)])),
+    ("LinearSystem.from_control[continuous]", cl.LinearSystem.from_control,
+     dict(sys=CONTINUOUS, dt=0.1), dict(dt=POSITIVE)),
     ("LinearSystem.is_stabilizable", _unbound(cl.LinearSystem, "is_stabilizable", A=DI.A, B=DI.B),
      dict(tol=1e-9), dict(tol=NONNEG + [("one", 1.0)])),
     ("Uncertainty", cl.Uncertainty, dict(eps_A_2=0.1, eps_B_2=0.1, eps_A_inf=0.1, eps_B_inf=0.1),
@@ -169,7 +184,25 @@ ENTRIES = [
     ("SLSController", cl.SLSController, dict(phi_x=PHI_X, phi_u=PHI_U),
      dict(phi_x=_taps((3, 2, 2)) + [("not_identity", 2 * PHI_X), ("not_square", np.ones((3, 2, 3)))],
           phi_u=_taps((3, 1, 2)) + [("other_L", np.ones((4, 1, 2))),
-                                     ("other_n", np.ones((3, 1, 3)))])),
+                                     ("other_n", np.ones((3, 1, 3)))],
+          dt=_but(POSITIVE, "none"))),
+    ("SLSController.to_statespace", _unbound(cl.SLSController, "to_statespace", phi_x=PHI_X,
+                                             phi_u=PHI_U), dict(dt=0.1),
+     dict(dt=_but(POSITIVE, "none"))),
+    ("SynthesisResult.to_statespace", RESULT.to_statespace, dict(dt=0.1),
+     dict(dt=_but(POSITIVE, "none"))),
+    ("SynthesisResult.true_cost", RESULT.true_cost, dict(system=DI),
+     dict(system=_objects(UNC) + [("other_plant", ONE)])),
+    ("SynthesisResult.margins", RESULT.margins, dict(system=DI, x0=None),
+     dict(system=_objects(UNC) + [("other_plant", ONE)], x0=_but(_vector(2), "none"))),
+    ("SynthesisResult.tube", RESULT.tube, dict(system=None, horizon=10),
+     dict(system=_but(_objects(UNC), "none") + [("other_plant", ONE)],
+          horizon=_but(POSINT, "none"))),
+    ("SynthesisResult.plot", RESULT.plot, dict(system=None, coordinate=0, signal="x"),
+     dict(coordinate=[("negative", -1), ("too_big", 2), ("float", 0.5), ("str", "0"),
+                      ("bool", True)],
+          signal=[("other", "y"), ("int", 1), ("none", None)], horizon=_but(POSINT, "none"),
+          system=_but(_objects(UNC), "none"))),
     ("SLSController.step", _unbound(cl.SLSController, "step", phi_x=PHI_X, phi_u=PHI_U),
      dict(x=np.ones(2)), dict(x=_vector(2))),
     ("double_integrator", cl.double_integrator, dict(dt=0.1), dict(dt=POSITIVE)),
