@@ -85,7 +85,8 @@ def margins(self, system, x0=None):
     """The exact worst case of the constraints for this controller on a given system.
 
     Over *every* ``||w_k||_inf <= sigma_w`` and, for a learning controller, every excitation
-    ``||eta_k||_inf <= sigma_eta``, over all times (:func:`~cslqr_lib.analysis.batch.worst_case_peaks`).
+    ``||eta_k||_inf <= sigma_eta``, over all times
+    (:func:`~cslqr_lib.analysis.batch.worst_case_peaks`).
 
     Parameters
     ----------

@@ -70,8 +70,9 @@ def test_from_control_refuses_with_the_fix(make, dt, exc, words):
 def sampled():
     """The continuous double integrator at h = 0.1 (python-control in), a robust design."""
     plant = cl.LinearSystem.from_control(ct.ss([[0, 1], [0, 0]], [[0], [1]], np.eye(2), 0), dt=H)
-    prob = cl.ConstrainedLQR(system=plant, Q=np.eye(2), R=np.eye(1), X=cl.Polytope.box(2, [1.0, 2.0]),
-                             U=cl.Polytope.box(1, 10.0), x0=np.array([0.3, 0.0]), sigma_w=0.005)
+    prob = cl.ConstrainedLQR(system=plant, Q=np.eye(2), R=np.eye(1),
+                             X=cl.Polytope.box(2, [1.0, 2.0]), U=cl.Polytope.box(1, 10.0),
+                             x0=np.array([0.3, 0.0]), sigma_w=0.005)
     unc = cl.Uncertainty.uniform(0.005)
     return prob, unc, cl.synthesize(prob, 10, uncertainty=unc)
 
@@ -155,6 +156,7 @@ def test_history_reprs_are_short(di_prob, di):
         assert len(repr(obj)) < 400, (type(obj).__name__, len(repr(obj)))
     assert "1 episodes" in repr(hist) and "60 transitions" in repr(hist)
     assert str(hist.summary()).count("\n") == 2                 # header, episode, final
+    assert hist.final.to_statespace().dt == di.dt == 0.1        # the sample time carried on
 
 
 def test_true_cost_margins_and_tube_are_the_analysis_functions(sampled):

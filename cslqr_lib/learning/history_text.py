@@ -25,8 +25,8 @@ def episode_repr(e):
     -------
     str
     """
-    return (f"Episode({e.index}: {e.steps} steps, sigma_eta = {e.sigma_eta:g}, {_eps(e.uncertainty)}, "
-            f"bound {e.result.bound:.4g}{_margin(e.evaluation)}, {e.action!r})")
+    return (f"Episode({e.index}: {e.steps} steps, sigma_eta = {e.sigma_eta:g}, "
+            f"{_eps(e.uncertainty)}, bound {e.result.bound:.4g}{_margin(e.evaluation)}, {e.action!r})")
 
 
 def final_repr(f):
@@ -65,8 +65,8 @@ def history_repr(h):
     worst = f", worst margin on the true system {min(margins):.3g}" if margins else ""
     return (f"LearningHistory({len(h.episodes)} episodes, {int(h.samples()[-1])} transitions, "
             f"L = {h.settings.get('L', '?')},\n    budgets eps_inf (A, B) ({b[0, 2]:.3g}, "
-            f"{b[0, 3]:.3g}) -> ({b[-1, 2]:.3g}, {b[-1, 3]:.3g}), final bound "
-            f"{h.final.bound:.4g}{worst},\n    safe-event confidence "
+            f"{b[0, 3]:.3g}) -> ({b[-1, 2]:.3g}, {b[-1, 3]:.3g}),\n    final bound "
+            f"{h.final.bound:.4g}{worst}, safe-event confidence "
             f"{h.safe_event_confidence:.3g}; hist.table() for every design)")
 
 

@@ -141,5 +141,5 @@ def update_uncertainty(estimate, uncertainty, fitted, proposed):
                                          (p.eps_A_2, p.eps_A_inf))
     B, (b2, binf), src_B = choose_factor(estimate.B, (u.eps_B_2, u.eps_B_inf), fitted.B,
                                          (p.eps_B_2, p.eps_B_inf))
-    return UpdateDecision(estimate=LinearSystem(A, B), uncertainty=Uncertainty(a2, b2, ainf, binf),
-                          source_A=src_A, source_B=src_B, proposed=proposed)
+    return UpdateDecision(estimate=LinearSystem(A, B, estimate.dt),      # the sample time kept
+                          uncertainty=Uncertainty(a2, b2, ainf, binf), source_A=src_A, source_B=src_B, proposed=proposed)

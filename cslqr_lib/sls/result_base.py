@@ -93,19 +93,20 @@ class ResultBase:
         lines = [f"SynthesisResult: {_kind(self)}, FIR length L = {self.L}, n = {n} states, "
                  f"d = {d} inputs, " + (f"dt = {dt:g} s" if dt is not None else "dt unknown")]
         if unc is not None:
-            lines.append(f"  designed against ||Delta_A||_2 <= {unc.eps_A_2:.4g}, ||Delta_B||_2 <= "
-                         f"{unc.eps_B_2:.4g}, ||Delta_A||_inf <= {unc.eps_A_inf:.4g}, "
+            lines.append(f"  designed against ||Delta_A||_2 <= {unc.eps_A_2:.4g}, ||Delta_B||_2 "
+                         f"<= {unc.eps_B_2:.4g}, ||Delta_A||_inf <= {unc.eps_A_inf:.4g}, "
                          f"||Delta_B||_inf <= {unc.eps_B_inf:.4g}")
-            lines.append(f"  gamma = {self.gamma:.4g} (H-infinity robustness), tau = {self.tau:.4g} "
-                         f"(L1 level, achieved {self.l1:.4g}), tightening c_tau = {self.c_tau:.4g}, "
-                         f"tail ||V||_2 = {np.linalg.norm(self.V, 2):.3g}")
+            lines.append(f"  gamma = {self.gamma:.4g} (H-infinity robustness), tau = "
+                         f"{self.tau:.4g} (L1 level, achieved {self.l1:.4g}), tightening c_tau "
+                         f"= {self.c_tau:.4g}, tail ||V||_2 = {np.linalg.norm(self.V, 2):.3g}")
         lines.append(f"  cost J = {self.cost:.6g} on the design model; bound J/(1-gamma) = "
                      f"{self.bound:.6g} on the cost on every system in the set (3.1)")
         lines.append(f"  disturbance bound designed for sigma_w = {self.sigma_w_eff:.4g}"
                      + (f" (excitation sigma_eta = {self.sigma_eta:g} included)"
                         if self.sigma_eta > 0 else "") + f"; {self.n_solves} conic solves")
         lines.append("  controller u = +K x, K = Phi_u Phi_x^-1: res.controller(), "
-                     "res.to_statespace() (close the loop with control.feedback(P, K, sign=1))")
+                     "res.to_statespace()\n    (close the loop with control.feedback(P, K, "
+                     "sign=1): the sign is +)")
         lines.append("  on a true system: res.true_cost(true), res.margins(true), "
                      "res.tube(true), res.plot(true)")
         return "\n".join(lines)
