@@ -24,7 +24,7 @@ from ..validation import as_matrix, as_positive_int, check_type
 from ..sls.norms import hinf_bounds
 from ..model.problem import sqrt_psd
 from ..model.systems import LinearSystem
-from .gain_sign import warn_if_negated
+from .gain_sign import spectral_radius, warn_if_negated
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ class ClosedLoop:
     @cached_property            # an eigenvalue problem of order N, asked for more than once
     def spectral_radius(self):
         """Spectral radius of ``A_cl``."""
-        return float(np.max(np.abs(np.linalg.eigvals(self.A_cl))))
+        return spectral_radius(self.A_cl)
 
     @cached_property
     def is_stable(self):
