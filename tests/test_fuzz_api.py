@@ -155,6 +155,8 @@ ENTRIES = [
      dict(sys=_objects(DI) + BAD_PLANTS, dt=_but(POSITIVE, "none") + [("conflicting", 0.05)])),
     ("LinearSystem.from_control[continuous]", cl.LinearSystem.from_control,
      dict(sys=CONTINUOUS, dt=0.1), dict(dt=POSITIVE)),
+    ("LinearSystem.to_statespace", DI.to_statespace, dict(dt=0.1),
+     dict(dt=_but(POSITIVE, "none"))),
     ("LinearSystem.is_stabilizable", _unbound(cl.LinearSystem, "is_stabilizable", A=DI.A, B=DI.B),
      dict(tol=1e-9), dict(tol=NONNEG + [("one", 1.0)])),
     ("Uncertainty", cl.Uncertainty, dict(eps_A_2=0.1, eps_B_2=0.1, eps_A_inf=0.1, eps_B_inf=0.1),

@@ -90,8 +90,12 @@ def test_statespace_has_the_plant_sample_time_and_names(sampled):
 def test_feedback_with_the_documented_sign_is_our_closed_loop(sampled):
     prob, _, res = sampled
     plant = prob.system
-    P = ct.ss(plant.A, plant.B, np.eye(2), 0, dt=H)
+    P = plant.to_statespace()                                # ct.ss(A, B, I, 0, dt), named
+    assert P.dt == H and P.input_labels == ["u[0]"] and P.output_labels == ["x[0]", "x[1]"]
     loop = ct.feedback(P, res.to_statespace(), sign=1)       # u = +K x, r added to u
+    named = ct.interconnect([P, res.to_statespace()], inplist=["u[0]"], outlist=P.output_labels)
+    np.testing.assert_allclose(np.sort_complex(named.poles()), np.sort_complex(loop.poles()),
+                               atol=1e-9)                    # connected by name: the same loop
     ours = closed_loop(res, plant)
     assert np.max(np.abs(loop.poles())) < 1
     np.testing.assert_allclose(np.sort_complex(loop.poles()),

@@ -1,6 +1,7 @@
 """Plants as python-control writes them: a ``control.StateSpace`` to the discrete ``(A, B)`` of
-eq. (1.1), sampled by zero-order hold when it is continuous
-(:meth:`cslqr_lib.LinearSystem.from_control` is the public entry point)."""
+eq. (1.1), sampled by zero-order hold when it is continuous, and back
+(:meth:`cslqr_lib.LinearSystem.from_control` and ``LinearSystem.to_statespace`` are the public
+entry points)."""
 import numpy as np
 from scipy.linalg import expm
 
@@ -104,3 +105,28 @@ def from_statespace(sys, dt=None):
     if continuous:
         A, B = zero_order_hold(A, B, dt)
     return A, B, dt
+
+
+def to_statespace(A, B, dt=None):
+    """The discrete plant ``(A, B)`` of (1.1) as ``control.ss(A, B, I, 0, dt)``, signals named.
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (n, n)
+        State matrix.
+    B : numpy.ndarray, shape (n, d)
+        Input matrix.
+    dt : float or None
+        Sample time (``None``: python-control's ``True``, discrete with unspecified sample time).
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``u[0..d-1]``, states and outputs ``x[0..n-1]``.
+    """
+    import control
+    n, d = B.shape
+    names = [f"x[{i}]" for i in range(n)]
+    return control.ss(A, B, np.eye(n), np.zeros((n, d)), dt=True if dt is None else dt,
+                      inputs=[f"u[{i}]" for i in range(d)], outputs=names, states=names,
+                      name="plant")

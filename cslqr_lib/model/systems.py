@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validation import as_matrix, as_nonneg, as_positive, as_real, as_rng, check_type
-from .conversion import from_statespace
+from .conversion import from_statespace, to_statespace
 
 
 @dataclass(frozen=True)
@@ -83,6 +83,26 @@ class LinearSystem:
         """
         A, B, dt = from_statespace(sys, dt)
         return cls(A, B, dt)
+
+    def to_statespace(self, dt=None):
+        """The plant as a python-control ``StateSpace`` ``(A, B, I, 0)``: the state is measured.
+
+        Signals are named as the controller's (:meth:`cslqr_lib.SLSController.to_statespace`):
+        inputs ``u[i]``, states and outputs ``x[i]``, so that ``control.interconnect([P, K],
+        inplist=..., outlist=...)`` connects them by name with the library's sign ``u = +K x``
+        (and ``control.feedback(P, K, sign=1)`` is the same loop).
+
+        Parameters
+        ----------
+        dt : float or None
+            Sample time, ``> 0``; default the system's ``dt``, ``True`` (discrete, unspecified)
+            when that is ``None``.
+
+        Returns
+        -------
+        control.StateSpace
+        """
+        return to_statespace(self.A, self.B, self.dt if dt is None else as_positive(dt, "dt"))
 
     @property
     def n(self):
