@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import cslqr_lib as cl
+import cslqr_lib.plotting  # noqa: F401  (attaches SynthesisResult.plot, fuzzed below)
 from cslqr_lib.sls.solver import ProvenInfeasible
 from cslqr_lib.sls.synthesis import SynthesisResult
 

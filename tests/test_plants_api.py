@@ -17,6 +17,7 @@ from cslqr_lib.analysis.batch import worst_case_peaks
 from cslqr_lib.analysis.bruteforce import exact_worst_case
 from cslqr_lib.analysis.closed_loop import closed_loop, lqr_cost, true_cost
 from cslqr_lib.analysis.tube import worst_case_tube
+from cslqr_lib.sls.result_base import ResultBase
 
 H = 0.1
 
@@ -192,8 +193,10 @@ def test_design_tube_is_the_certificate(sampled):
 
 
 def test_plot_draws_the_tube_against_the_box(sampled):
-    pytest.importorskip("matplotlib")
     prob, unc, res = sampled
+    with pytest.raises(AttributeError, match=r"import cslqr_lib.plotting"):
+        ResultBase.__getattr__(res, "plot")                   # what res.plot says without it
+    import cslqr_lib.plotting  # noqa: F401                    (attaches res.plot)
     fig, ax = res.plot(coordinate=1)
     assert ax.collections and sorted(line.get_ydata()[0] for line in ax.lines[-2:]) == [-2.0, 2.0]
     fig2, ax2 = res.plot(cl.sample_in_uncertainty(prob.system, unc, rng=2), signal="u")

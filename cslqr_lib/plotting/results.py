@@ -1,7 +1,10 @@
 """``res.plot(...)``: one coordinate's worst-case tube of a :class:`~cslqr_lib.SynthesisResult`
 against its box (:func:`~cslqr_lib.plotting.sls.plot_tube` of ``res.tube(...)``), attached to the
-class by the facade (:mod:`cslqr_lib.results` says why). matplotlib is imported only when a plot
-is drawn, so that ``import cslqr_lib`` stays light."""
+class when the plotting layer is imported (``import cslqr_lib.plotting``; :mod:`cslqr_lib.results`
+says why the methods are attached). Not by ``import cslqr_lib``: the facade sits below
+``plotting/``, and the code keys of the figure cache (``runtime/codedeps.py``) must not change
+when only drawing code does."""
+from ..results import tube
 from ..sls.synthesis import SynthesisResult
 from ..validation import as_choice, as_int
 
@@ -31,7 +34,7 @@ def plot(self, system=None, coordinate=0, signal="x", horizon=None, ax=None):
     signal = as_choice(signal, "signal", ("x", "u"))
     size = self.problem.n if signal == "x" else self.problem.d
     coordinate = as_int(coordinate, "coordinate", 0, size - 1)
-    tube_x, tube_u = self.tube(system, horizon)
+    tube_x, tube_u = tube(self, system, horizon)
     label = "certified tube (design)" if system is None else "exact tube on the system"
     return plot_tube(tube_x if signal == "x" else tube_u, coordinate,
                      polytope=self.problem.X if signal == "x" else self.problem.U, ax=ax,
@@ -39,6 +42,6 @@ def plot(self, system=None, coordinate=0, signal="x", horizon=None, ax=None):
 
 
 def attach():
-    """Make :func:`plot` a method of :class:`~cslqr_lib.SynthesisResult` (the facade calls this
-    once, at import)."""
+    """Make :func:`plot` a method of :class:`~cslqr_lib.SynthesisResult` (``cslqr_lib.plotting``
+    calls this once, at import)."""
     SynthesisResult.plot = plot

@@ -6,8 +6,9 @@ The methods that evaluate a result on a given system (``true_cost``, ``margins``
 draw it (``plot``) need ``analysis/`` and ``plotting/``, which sit above ``sls/`` in the layers
 (docs/architecture.md); they are defined in :mod:`cslqr_lib.results` and
 :mod:`cslqr_lib.plotting.results` and attached to the class by the facade
-(``import cslqr_lib`` does it), so that they are one call away from any result while no module
-of ``sls/`` imports upwards.
+(importing :mod:`cslqr_lib.results` does it, and ``cl.synthesize`` imports that; ``plot`` comes
+with ``import cslqr_lib.plotting``), so that they are one call away from any result while no
+module of ``sls/`` imports upwards.
 """
 import numpy as np
 
@@ -68,6 +69,17 @@ class ResultBase:
             return 0.0
         x0 = getattr(self.problem, "x0", np.zeros(1))
         return self.tau / (1 - self.tau) * max(self.sigma_w_eff, float(np.max(np.abs(x0))))
+
+    def __getattr__(self, name):                # only called when the attribute is missing
+        if name == "plot":
+            raise AttributeError("res.plot is attached by the plotting layer: import "
+                                 "cslqr_lib.plotting first (it loads matplotlib; nothing that "
+                                 "computes needs it)")
+        if name in ("true_cost", "margins", "tube"):
+            raise AttributeError(f"res.{name} is attached by cslqr_lib.results (analysis/ sits "
+                                 "above sls/): import cslqr_lib.results, or use cl.synthesize "
+                                 "(import cslqr_lib as cl), which imports it")
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def __repr__(self):
         n, d = self.phi_x.shape[1], self.phi_u.shape[1]
