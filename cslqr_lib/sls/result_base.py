@@ -111,8 +111,9 @@ class ResultBase:
             lines.append(f"  gamma = {self.gamma:.4g} (H-infinity robustness), tau = "
                          f"{self.tau:.4g} (L1 level, achieved {self.l1:.4g}), tightening c_tau "
                          f"= {self.c_tau:.4g}, tail ||V||_2 = {np.linalg.norm(self.V, 2):.3g}")
-        lines.append(f"  cost J = {self.cost:.6g} on the design model; bound J/(1-gamma) = "
-                     f"{self.bound:.6g} on the cost on every system in the set (3.1)")
+        lines.append(f"  cost J = {self.cost:.6g} on the design model; " + (
+            f"bound J/(1-gamma) = {self.bound:.6g} on the cost on every system in the set (3.1)"
+            if unc is not None else "no model error designed against (nominal)"))
         lines.append(f"  disturbance bound designed for sigma_w = {self.sigma_w_eff:.4g}"
                      + (f" (excitation sigma_eta = {self.sigma_eta:g} included)"
                         if self.sigma_eta > 0 else "") + f"; {self.n_solves} conic solves")
