@@ -179,3 +179,35 @@ def test_cvxpy_problems_are_built_only_by_the_engine_and_the_reference():
                     node.func.attr == "Problem":
                 found.append(f"{module}:{node.lineno}")
     assert not found, f"cvxpy problems built outside sls/ and analysis/lmi.py: {found}"
+
+
+def test_a_walk_of_eps_only_goes_down_the_layers():
+    """Issue 16's walk, traced at run time: every call made while ``Experiment.evaluate`` runs, from
+    a ``cslqr_lib`` function into another, goes to the caller's layer or a lower one (no callback
+    climbs back up, e.g. sls -> theory), and the walk reaches the engine."""
+    import sys
+
+    from cslqr_lib.model import section6
+    from cslqr_lib.theory.suboptimality import Experiment
+
+    exp = Experiment(section6.problem(), L_gap=30)
+    exp.norms                                   # computed once, outside the walk
+    climbs, layers = set(), set()
+
+    def profile(frame, event, arg):
+        if event != "call":
+            return
+        callee = frame.f_globals.get("__name__", "")
+        caller = frame.f_back.f_globals.get("__name__", "") if frame.f_back else ""
+        if callee.startswith("cslqr_lib") and caller.startswith("cslqr_lib"):
+            layers.add(_layer(callee))
+            if _layer(callee) > _layer(caller):
+                climbs.add((caller, frame.f_back.f_code.co_name, callee, frame.f_code.co_name))
+
+    sys.setprofile(profile)
+    try:
+        exp.evaluate(0.002, 10, 1, rng=0)
+    finally:
+        sys.setprofile(None)
+    assert not climbs, sorted(climbs)
+    assert _layer("cslqr_lib.sls") in layers and _layer("cslqr_lib.analysis") in layers
