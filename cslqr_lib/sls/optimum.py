@@ -45,7 +45,7 @@ from ..errors import InfeasibleError, SolverFailedError
 from ..model.problem import ConstrainedLQR, sqrt_psd
 from ..validation import MAX_FIR_LENGTH, as_positive_int, as_unit_interval, check_type
 from . import constraints as cons
-from . import rows
+from . import program_rows
 from .solver import ProvenInfeasible, solve
 
 #: Relative margin on ``b`` seen by the solver in the upper-bound program (its point must meet
@@ -175,15 +175,16 @@ class _Program:
         self.sbeta = {k: cp.Parameter(P.n_rows, nonneg=True) for k, P in (("x", prob.X),
                                                                            ("u", prob.U))}
         nu, nu0 = cp.Variable(nonneg=True), cp.Variable(nonneg=True)
-        Aw, c = rows.abs_bound(W)
-        c += rows.fir_dynamics(Yx, Yu, W, A, B, 1.0, L)
+        Aw, c = program_rows.abs_bound(W)
+        c += program_rows.fir_dynamics(Yx, Yu, W, A, B, 1.0, L)
         c += [cp.sum(Aw, axis=1) <= nu, cp.abs(W @ self.x0) <= nu0]
         # sigma and the (zero) tightening enter as Parameters, as in the engine's program: with
         # constants in their place Clarabel's iterations were 5x slower (6 states, L = 30).
         sigma = cp.Parameter(nonneg=True, value=float(prob.sigma_w))
         zero = cp.Parameter(nonneg=True, value=0.0)
         for key, Y, P, k0 in (("x", Yx, prob.X, 1), ("u", Yu, prob.U, 0)):
-            more, t_rows = rows.polytope_rows(P.F, Y, self.x0, self.b[key], sigma, zero, L, k0)
+            more, t_rows = program_rows.polytope_rows(P.F, Y, self.x0, self.b[key], sigma, zero,
+                                                      L, k0)
             c += more
             c_end = t_rows[0][1]             # polytope_rows lists the k >= L pair first
             c.append(sigma * c_end + self.alpha[key] * nu0 + self.sbeta[key] * nu <= self.b[key])
@@ -306,7 +307,8 @@ def constrained_optimum(prob, L=30, rtol=RTOL, L_max=480):
             raise InfeasibleError(
                 f"Proposition 2.1 is infeasible from x0 = {prob.x0}: even the relaxation that "
                 f"keeps the constraints of the first {L} steps only has no solution",
-                family="state/input polytope G_x, G_u (infinite horizon)", proof=exc.proof) from None
+                family="state/input polytope G_x, G_u (infinite horizon)",
+                proof=exc.proof) from None
         hi, phi_x, phi_u, V = pg.upper(prob.x0)
         history.append((L, lo, hi))
         if best is None or hi <= best[1]:
