@@ -29,7 +29,7 @@ from cslqr_lib.learning.update import choose_factor, update_uncertainty  # noqa:
 from cslqr_lib.model import section6  # noqa: E402
 from cslqr_lib.model.plants import box_problem  # noqa: E402
 from cslqr_lib.notebook.loop_widget import SafeLearningWidget  # noqa: E402
-from cslqr_lib.plotting import learning as pl  # noqa: E402
+from cslqr_lib.plotting import learning_loop as pl  # noqa: E402
 from cslqr_lib.theory.estimation import simulate_batch, uniform_noise, worst_case_peaks  # noqa: E402
 
 SEEDS = (0, 1, 2)

@@ -9,7 +9,7 @@ import pytest  # noqa: E402
 import cslqr_lib as cl  # noqa: E402
 from cslqr_lib.analysis import tube  # noqa: E402
 from cslqr_lib.theory import landscape as ls
-from cslqr_lib.plotting import sls as plotting
+from cslqr_lib.plotting import responses as plotting
 
 
 @pytest.fixture(autouse=True)
@@ -146,7 +146,7 @@ def test_live_responses_and_bars(taps):
     assert finite_range([0.0, 1e-3, 1e-1], log=True, pad=0.0) == (1e-3, 1e-1)
 
 
-@pytest.mark.parametrize("module", ["plotting.live", "plotting.sls", "notebook.widgets", "notebook.memo",
+@pytest.mark.parametrize("module", ["plotting.live", "plotting.responses", "notebook.widgets", "notebook.memo",
                                     "notebook.response_widget", "notebook.robust_widget",
                                     "notebook.fir_widget", "notebook.bounds_widget",
                                     "notebook.learning_widget", "notebook.parametrisation",

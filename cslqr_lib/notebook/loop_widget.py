@@ -19,7 +19,7 @@ from ..learning.safe_loop import safe_learning_loop
 from ..model import section6
 from ..model.problem import ConstrainedLQR
 from ..model.systems import LinearSystem, Uncertainty, perturb
-from ..plotting.learning import BUDGET_LABELS, BUDGET_STYLES
+from ..plotting.learning_loop import BUDGET_LABELS, BUDGET_STYLES
 from ..plotting.live import finite_range, legend_style
 from .widgets import LiveFigure, slider
 

@@ -4,7 +4,7 @@ non-convexity of a constraint in the gain ``K`` against its convexity in the res
 vertices, and the LQR cost as an H2 norm computed three ways.
 
 Each function returns the numbers (a small dataclass); the notebook prints and plots them
-(:mod:`cslqr_lib.plotting.sls`) and its folded check cells assert what its prose claims.
+(:mod:`cslqr_lib.plotting.responses`) and its folded check cells assert what its prose claims.
 Responses follow errata.md, conventions: ``phi[0] = Phi(1)``, ``x_k = Phi(k+1) x0 + ...``.
 """
 from dataclasses import dataclass

@@ -294,7 +294,7 @@ class LiveBand:
 
 class LiveResponses:
     """Entries of ``Phi_x(t)`` (solid) and ``Phi_u(t)`` (dashed) against ``t = 1..L`` (eq. 1.2),
-    the updatable form of :func:`cslqr_lib.plotting.sls.plot_responses`.
+    the updatable form of :func:`cslqr_lib.plotting.responses.plot_responses`.
 
     Parameters
     ----------

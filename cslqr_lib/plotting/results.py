@@ -1,5 +1,5 @@
 """``res.plot(...)``: one coordinate's worst-case tube of a :class:`~cslqr_lib.SynthesisResult`
-against its box (:func:`~cslqr_lib.plotting.sls.plot_tube` of ``res.tube(...)``), attached to the
+against its box (:func:`~cslqr_lib.plotting.responses.plot_tube` of ``res.tube(...)``), attached to the
 class when the plotting layer is imported (``import cslqr_lib.plotting``; :mod:`cslqr_lib.results`
 says why the methods are attached). Not by ``import cslqr_lib``: the facade sits below
 ``plotting/``, and the code keys of the figure cache (``runtime/codedeps.py``) must not change

@@ -1,4 +1,5 @@
-"""Plots for notebook 08 (the safe learning loop).
+"""Plots of the safe learning loop (notebook 08): the certainty-equivalent comparison, the
+bootstrap's coverage, and the budgets, costs and margins over the episodes.
 
 Each ``plot_*(..., ax=None)`` draws on the given axes (a new figure when None) and returns
 ``(fig, ax)`` or ``(fig, axes)``; the numbers come from :mod:`cslqr_lib.theory.learning_trials`,

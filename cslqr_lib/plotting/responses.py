@@ -1,4 +1,6 @@
-"""Plotting helpers for the theory notebooks. Each ``plot_*(..., ax=None)`` draws
+"""Plots of system responses and what they imply: response taps, worst-case tubes against
+their boxes, trajectories and phase portraits, the tau-gamma landscape, feasibility curves and
+cost against L (notebooks 00-03 and 07). Each ``plot_*(..., ax=None)`` draws
 on ``ax`` (a new figure when ``None``) and returns ``(fig, ax)``; none of them
 computes anything beyond what it is given (python-control's split between
 ``*_response`` and ``*_plot``). The widgets' updatable artists are in
