@@ -1,4 +1,4 @@
-"""Short ``repr``s of the loop's records (:mod:`cslqr_lib.learning.history`): a few lines each
+"""Short ``repr`` strings of the loop's records (:mod:`cslqr_lib.learning.history`): a few lines each
 instead of every array they hold (a :class:`~cslqr_lib.LearningHistory` of three episodes
 printed 74k characters). The full numbers stay in the fields; ``hist.table()`` and
 ``print(hist.summary())`` are the readable tables."""

@@ -30,7 +30,7 @@ def plot(self, system=None, coordinate=0, signal="x", horizon=None, ax=None):
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
     """
-    from .sls import plot_tube                  # (same layer; deferred: it imports matplotlib)
+    from .responses import plot_tube            # (same layer; deferred: it imports matplotlib)
     signal = as_choice(signal, "signal", ("x", "u"))
     size = self.problem.n if signal == "x" else self.problem.d
     coordinate = as_int(coordinate, "coordinate", 0, size - 1)
