@@ -1,0 +1,198 @@
+"""Where the certificate exists: the largest uniform model error ``eps`` (all four budgets of
+:meth:`cslqr_lib.Uncertainty.uniform` equal to it) for which the robust FIR problem (3.6) has
+a solution, by bisection with a certified design on one side and a proof of infeasibility on
+the other.
+
+Why bisection is sound: the feasible set of (3.6) shrinks as ``eps`` grows. For fixed
+responses, ``tau`` and ``gamma``, every constraint that involves ``eps`` gets harder with it
+(the L1 term ``eps ||Phi_x||_L1 + eps ||Phi_u||_L1 + ||V||_inf <= tau`` and the H-infinity
+term ``sqrt2 eps ||[Phi_x; Phi_u]||_Hinf + ||V||_2 <= gamma``), and the polytope tightening
+depends on ``tau`` only. So a design certified at ``eps`` is one at every smaller ``eps``,
+and a proof at ``eps`` covers every larger one.
+
+What proves infeasibility, cheapest first:
+
+* ``eps >= 1``: ``Phi_x(1) = I`` makes the L1 term at least ``eps`` (arithmetic);
+* :func:`cslqr_lib.sls.diagnose.smallest_tau` ``>= 1``: the linear program over the dynamics
+  alone (3.4), nondecreasing in ``eps`` (a minimum of nondecreasing functions); its
+  threshold is located first by bisection on the LP;
+* otherwise :func:`cslqr_lib.sls.synthesis.synthesize` itself: its
+  :class:`cslqr_lib.InfeasibleError` carries the proof (``.proof``) and the binding family
+  (``.family``); a :class:`cslqr_lib.SearchInconclusiveError` proves nothing and is recorded
+  as *unsettled* (the bracket above it is then not proven, :attr:`CertifiableEps.proven`).
+"""
+import math
+from dataclasses import dataclass, field
+
+from ..errors import InfeasibleError, SearchInconclusiveError
+from ..model.problem import ConstrainedLQR
+from ..model.systems import Uncertainty
+from ..validation import MAX_FIR_LENGTH, as_nonneg, as_positive_int, as_real, check_type
+from .diagnose import smallest_tau
+from .synthesis import SynthesisResult, synthesize
+
+RTOL = 0.02             # bracket: eps_infeasible <= (1 + RTOL) eps when proven
+LP_RTOL = 1e-3          # the threshold of smallest_tau = 1, this close
+EPS_FLOOR = 1e-9        # below this no certificate is looked for
+STEP_DOWN = 8.0         # from the L1 threshold down, this factor a probe, to the first design
+
+
+@dataclass(frozen=True, eq=False)
+class CertifiableEps:
+    """The result of :func:`largest_certifiable_eps`.
+
+    Attributes
+    ----------
+    eps : float
+        The largest ``eps`` found with a certified design (0.0 when none was found down to
+        ``EPS_FLOOR``).
+    eps_infeasible : float
+        The smallest ``eps`` at which (3.6) is proven infeasible.
+    design : SynthesisResult or None
+        The certified design at :attr:`eps`.
+    family : str
+        The constraint family that binds at :attr:`eps_infeasible` (the
+        :class:`cslqr_lib.InfeasibleError`'s ``family``).
+    proof : str
+        What proves infeasibility at :attr:`eps_infeasible`.
+    proven : bool
+        Whether nothing in ``(eps, eps_infeasible)`` was left unsettled, and
+        ``eps_infeasible <= (1 + rtol) eps``.
+    unsettled : tuple of float
+        Values of ``eps`` where synthesize could neither certify a design nor prove
+        infeasibility (:class:`cslqr_lib.SearchInconclusiveError`).
+    eps_l1 : float
+        The smallest ``eps`` found at which ``smallest_tau >= 1`` (the L1 family alone).
+    L : int
+    sigma_eta : float
+    probes : tuple of (float, str)
+        Every synthesis tried: ``(eps, "certified" | "infeasible" | "unsettled")``.
+    """
+
+    eps: float
+    eps_infeasible: float
+    design: SynthesisResult
+    family: str
+    proof: str
+    proven: bool
+    unsettled: tuple
+    eps_l1: float
+    L: int
+    sigma_eta: float
+    probes: tuple = field(default=())
+
+    @property
+    def ratio(self):
+        """``eps_infeasible / eps`` (``inf`` without a design): the width of the bracket."""
+        return self.eps_infeasible / self.eps if self.eps > 0 else math.inf
+
+    def __repr__(self):
+        state = "proven" if self.proven else (
+            f"NOT proven: unsettled at {', '.join(f'{u:.3g}' for u in self.unsettled)}"
+            if self.unsettled else "NOT proven: bracket wider than asked")
+        return (f"CertifiableEps(eps={self.eps:.4g} certified, infeasible at "
+                f"{self.eps_infeasible:.4g} [{self.family}], L={self.L}, "
+                f"sigma_eta={self.sigma_eta:g}, {state})")
+
+
+def _l1_threshold(prob, L):
+    """The smallest ``eps`` (within ``LP_RTOL``) at which ``smallest_tau >= 1``.
+
+    ``t(eps) = smallest_tau`` is a minimum over the responses of functions affine in ``eps``,
+    hence concave, and ``t(0) >= 0``: the chord gives ``t(e) >= (e / h) t(h)`` for
+    ``e <= h``, so ``h' = h / t(h)`` still has ``t(h') >= 1``. The iteration from ``h = 1``
+    (where ``t >= 1`` because ``Phi_x(1) = I``) decreases to the threshold (in one step where
+    ``t`` is linear); each ``h`` is checked by its own LP.
+
+    Returns
+    -------
+    (float, float)
+        The threshold found and ``smallest_tau`` there (``>= 1``).
+    """
+    h = 1.0
+    t = smallest_tau(prob, Uncertainty.uniform(h), L)
+    for _ in range(40):
+        if t <= 1 + LP_RTOL or h / t < EPS_FLOOR:
+            break
+        t_next = smallest_tau(prob, Uncertainty.uniform(h / t), L)
+        if t_next < 1:                  # the LP's own tolerance: keep the last proven point
+            break
+        h, t = h / t, t_next
+    return h, t
+
+
+def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL):
+    """The largest uniform model error ``eps`` for which the robust FIR problem (3.6) of
+    length ``L`` is feasible (a certified controller exists, Theorem 3.1), bracketed by a
+    certified design and a proof of infeasibility (module docstring).
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR
+        Designed on ``prob.system``.
+    L : int
+        FIR length, in ``[1, MAX_FIR_LENGTH]``.
+    sigma_eta : float
+        Excitation of Section 5's learning controller (0: the controller of (3.6)).
+    rtol : float
+        Stop when ``eps_infeasible <= (1 + rtol) eps``; in ``[1e-4, 1]``.
+
+    Returns
+    -------
+    CertifiableEps
+        ``.eps`` the certified end (with ``.design``), ``.eps_infeasible`` the proven end
+        (with ``.family`` and ``.proof``); ``.proven`` is False when a probe was unsettled
+        inside the bracket.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For bad arguments, before any solve.
+    SolverFailedError
+        When the linear program :func:`smallest_tau` cannot be solved.
+    """
+    check_type(prob, "prob", ConstrainedLQR)
+    L = as_positive_int(L, "L", MAX_FIR_LENGTH)
+    sigma_eta = as_nonneg(sigma_eta, "sigma_eta")
+    rtol = as_real(rtol, "rtol", 1e-4, 1.0)
+    eps_l1, tau_l1 = _l1_threshold(prob, L)
+    hi, family = eps_l1, "L1 robustness (tau)"
+    proof = (f"the linear program smallest_tau: the smallest L1 term is {tau_l1:.6g} >= 1 at "
+             f"eps = {eps_l1:.6g}, L = {L}")
+    lo, design, unsettled, probes = 0.0, None, [], []
+
+    def probe(eps):
+        nonlocal hi, family, proof, lo, design
+        try:
+            res = synthesize(prob, L, uncertainty=Uncertainty.uniform(eps), sigma_eta=sigma_eta)
+        except InfeasibleError as exc:
+            hi, family, proof = eps, exc.family, exc.proof
+            probes.append((eps, "infeasible"))
+            return "infeasible"
+        except SearchInconclusiveError:
+            unsettled.append(eps)
+            probes.append((eps, "unsettled"))
+            return "unsettled"
+        lo, design = eps, res
+        probes.append((eps, "certified"))
+        return "certified"
+
+    def top():                          # the search's upper end: proven or unsettled
+        return min([hi] + [u for u in unsettled if u > lo])
+
+    eps = hi / (1 + rtol) ** 0.5
+    while design is None and eps >= EPS_FLOOR:       # the first certified design
+        if probe(eps) != "certified":
+            eps = min(eps, top()) / STEP_DOWN
+    while design is not None and top() > (1 + rtol) * lo:
+        probe(math.sqrt(lo * top()))
+    if design is None:
+        lo = 0.0
+    proven = design is not None and hi <= (1 + rtol) * lo * (1 + 1e-12) and not any(
+        lo < u < hi for u in unsettled)
+    return CertifiableEps(eps=lo, eps_infeasible=hi, design=design, family=family, proof=proof,
+                          proven=proven, unsettled=tuple(sorted(unsettled)), eps_l1=eps_l1, L=L,
+                          sigma_eta=sigma_eta, probes=tuple(probes))
+
+
+__all__ = ["CertifiableEps", "largest_certifiable_eps"]
