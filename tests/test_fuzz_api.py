@@ -210,6 +210,11 @@ ENTRIES = [
      dict(prob=_objects(DI), L=POSINT, uncertainty=[("str", "abc"), ("int", 3),
                                                    ("wrong_class", DI)],
           gamma=_but(UNIT, "none"), tau=_but(UNIT, "none"), sigma_eta=NONNEG, paper_l1=BOOL, solver=SOLVER)),
+    ("largest_certifiable_eps", cl.largest_certifiable_eps,
+     dict(prob=PROB, L=5, sigma_eta=0.0, rtol=0.04, max_probes=4),
+     dict(prob=_objects(DI), L=POSINT, sigma_eta=NONNEG,
+          rtol=POSITIVE + [("tiny", 1e-9), ("above_one", 2.0)],
+          max_probes=POSINT + [("huge", 10 ** 6)])),
     ("smallest_tau", cl.smallest_tau, dict(prob=PROB, uncertainty=UNC, L=5, paper_l1=False),
      dict(prob=_objects(DI), uncertainty=_objects(DI), L=POSINT, paper_l1=BOOL)),
     ("robustness_gap", cl.robustness_gap, dict(true_prob=PROB, uncertainty=UNC, L=5),
@@ -269,7 +274,7 @@ def test_enough_cases_over_every_public_callable():
     public = {name for name in cl.__all__ if callable(getattr(cl, name))
               and not isinstance(getattr(cl, name), type(Exception))
               and not (isinstance(getattr(cl, name), type) and issubclass(getattr(cl, name), Exception))}
-    containers = {"GapDetails", "LearningHistory", "SynthesisResult", "Trajectory"}
+    containers = {"CertifiableEps", "GapDetails", "LearningHistory", "SynthesisResult", "Trajectory"}
     assert public - containers <= fuzzed, sorted(public - containers - fuzzed)
 
 

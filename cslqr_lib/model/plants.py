@@ -356,7 +356,7 @@ def cessna_citation(dt=0.5):
     and the altitude rate ``|128.2 (theta - alpha)| <= 30 m/s`` (two rows of ``X``); the
     book's elevator slew-rate limit needs an input state and is left out. Ours: ``|alpha| <=
     0.3``, ``|q| <= 0.5``, ``|h| <= 50`` (deviations from the trim), ``sigma_w = 1e-3``,
-    ``Q = diag(1, 1, 1, 1e-2)``, ``R = 1``, ``x0 = (0, 0, 0, 10)`` (10 m below the target
+    ``Q = diag(1, 1, 1, 1e-2)``, ``R = 1``, ``x0 = (0, 0, 0, 2)`` (2 m below the target
     altitude).
 
     Parameters
@@ -375,7 +375,7 @@ def cessna_citation(dt=0.5):
     X = Polytope(np.vstack([box.F, rate, -rate]), np.concatenate([box.b, [1.0, 1.0]]))
     return _continuous(
         "cessna_citation", A_c, B_c, dt, None, 0.262, 1e-3, np.diag([1, 1, 1, 1e-2]), [[1.0]],
-        [0.0, 0.0, 0.0, 10.0], ("alpha [rad]", "theta [rad]", "q [rad/s]", "h [m]"),
+        [0.0, 0.0, 0.0, 2.0], ("alpha [rad]", "theta [rad]", "q [rad/s]", "h [m]"),
         ("elevator [rad]",), "Maciejowski, Predictive Control with Constraints (2002), p. 64; "
         "alpha, q, h bounds, noise, Q, x0 ours", X=X)
 

@@ -22,6 +22,7 @@ What proves infeasibility, cheapest first:
   as *unsettled* (the bracket above it is then not proven, :attr:`CertifiableEps.proven`).
 """
 import math
+import time
 from dataclasses import dataclass, field
 
 from ..errors import InfeasibleError, SearchInconclusiveError
@@ -31,10 +32,11 @@ from ..validation import MAX_FIR_LENGTH, as_nonneg, as_positive_int, as_real, ch
 from .diagnose import smallest_tau
 from .synthesis import SynthesisResult, synthesize
 
-RTOL = 0.02             # bracket: eps_infeasible <= (1 + RTOL) eps when proven
+RTOL = 0.04             # bracket: eps_infeasible <= (1 + RTOL) eps when proven
 LP_RTOL = 1e-3          # the threshold of smallest_tau = 1, this close
 EPS_FLOOR = 1e-9        # below this no certificate is looked for
 STEP_DOWN = 8.0         # from the L1 threshold down, this factor a probe, to the first design
+MAX_PROBES = 16         # syntheses at most
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,8 +67,8 @@ class CertifiableEps:
         The smallest ``eps`` found at which ``smallest_tau >= 1`` (the L1 family alone).
     L : int
     sigma_eta : float
-    probes : tuple of (float, str)
-        Every synthesis tried: ``(eps, "certified" | "infeasible" | "unsettled")``.
+    probes : tuple of (float, str, float)
+        Every synthesis tried: ``(eps, "certified" | "infeasible" | "unsettled", seconds)``.
     """
 
     eps: float
@@ -121,7 +123,7 @@ def _l1_threshold(prob, L):
     return h, t
 
 
-def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL):
+def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PROBES):
     """The largest uniform model error ``eps`` for which the robust FIR problem (3.6) of
     length ``L`` is feasible (a certified controller exists, Theorem 3.1), bracketed by a
     certified design and a proof of infeasibility (module docstring).
@@ -136,6 +138,8 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL):
         Excitation of Section 5's learning controller (0: the controller of (3.6)).
     rtol : float
         Stop when ``eps_infeasible <= (1 + rtol) eps``; in ``[1e-4, 1]``.
+    max_probes : int
+        At most this many syntheses (each a full :func:`synthesize`), in ``[1, 100]``.
 
     Returns
     -------
@@ -155,6 +159,7 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL):
     L = as_positive_int(L, "L", MAX_FIR_LENGTH)
     sigma_eta = as_nonneg(sigma_eta, "sigma_eta")
     rtol = as_real(rtol, "rtol", 1e-4, 1.0)
+    max_probes = as_positive_int(max_probes, "max_probes", 100)
     eps_l1, tau_l1 = _l1_threshold(prob, L)
     hi, family = eps_l1, "L1 robustness (tau)"
     proof = (f"the linear program smallest_tau: the smallest L1 term is {tau_l1:.6g} >= 1 at "
@@ -163,29 +168,34 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL):
 
     def probe(eps):
         nonlocal hi, family, proof, lo, design
+        start = time.perf_counter()
         try:
             res = synthesize(prob, L, uncertainty=Uncertainty.uniform(eps), sigma_eta=sigma_eta)
         except InfeasibleError as exc:
             hi, family, proof = eps, exc.family, exc.proof
-            probes.append((eps, "infeasible"))
+            probes.append((eps, "infeasible", time.perf_counter() - start))
             return "infeasible"
         except SearchInconclusiveError:
             unsettled.append(eps)
-            probes.append((eps, "unsettled"))
+            probes.append((eps, "unsettled", time.perf_counter() - start))
             return "unsettled"
         lo, design = eps, res
-        probes.append((eps, "certified"))
+        probes.append((eps, "certified", time.perf_counter() - start))
         return "certified"
 
-    def top():                          # the search's upper end: proven or unsettled
-        return min([hi] + [u for u in unsettled if u > lo])
-
     eps = hi / (1 + rtol) ** 0.5
-    while design is None and eps >= EPS_FLOOR:       # the first certified design
-        if probe(eps) != "certified":
-            eps = min(eps, top()) / STEP_DOWN
-    while design is not None and top() > (1 + rtol) * lo:
-        probe(math.sqrt(lo * top()))
+    while design is None and eps >= EPS_FLOOR and len(probes) < max_probes:
+        if probe(eps) != "certified":                # down to the first certified design
+            eps = min([eps, hi] + unsettled) / STEP_DOWN
+    while design is not None and len(probes) < max_probes:
+        # The bracket (lo, hi) with the unsettled points inside split it; shrink the wider of
+        # its two end gaps (lo, first unsettled) and (last unsettled, hi) by a geometric mid.
+        inside = sorted(u for u in unsettled if lo < u < hi)
+        gaps = [(lo, inside[0] if inside else hi), (inside[-1] if inside else lo, hi)]
+        a, b = max(gaps, key=lambda g: g[1] / g[0])
+        if b <= (1 + rtol) * a:
+            break
+        probe(math.sqrt(a * b))
     if design is None:
         lo = 0.0
     proven = design is not None and hi <= (1 + rtol) * lo * (1 + 1e-12) and not any(

@@ -1,0 +1,114 @@
+"""cl.largest_certifiable_eps (issue 17): the largest uniform model error with a certificate
+(3.6), bracketed by a certified design and a proof of infeasibility.
+
+The real engine on the double integrator (the cheap plant of the library; every plant at paper
+scale in benchmarks/plants.py), and the bisection's bookkeeping on a fake engine whose answers
+are known: a window where the engine can neither certify nor prove is reported as not proven."""
+import math
+
+import numpy as np
+import pytest
+
+import cslqr_lib as cl
+import cslqr_lib.sls.certifiable as certifiable
+from cslqr_lib.model import plants
+from cslqr_lib.sls.loop import FEAS_TOL
+
+L = 8
+
+
+@pytest.fixture(scope="module")
+def di_bracket():
+    prob = plants.double_integrator_plant().problem()
+    return prob, cl.largest_certifiable_eps(prob, L)
+
+
+def test_design_at_095_certified_and_105_proven_infeasible(di_bracket):
+    prob, r = di_bracket
+    assert r.proven and r.design is not None and 0 < r.eps < r.eps_infeasible
+    assert r.eps_infeasible <= (1 + certifiable.RTOL) * r.eps * (1 + 1e-12)
+    assert r.eps < r.eps_l1 and r.proof and r.family.startswith("state/input polytope")
+    res = cl.synthesize(prob, L, uncertainty=cl.Uncertainty.uniform(0.95 * r.eps))
+    assert res.l1 <= res.tau + FEAS_TOL and res.gamma < 1
+    with pytest.raises(cl.InfeasibleError) as info:
+        cl.synthesize(prob, L, uncertainty=cl.Uncertainty.uniform(1.05 * r.eps))
+    assert info.value.proof
+
+
+def test_the_design_is_certified_at_its_eps_by_numpy(di_bracket):
+    # The eps-dependent terms of (3.6) evaluated on the returned responses, independently of
+    # the solver: the L1 term at eps is below tau, the H-infinity term below gamma < 1.
+    _, r = di_bracket
+    res, e = r.design, r.eps
+    assert res.uncertainty == cl.Uncertainty.uniform(e)
+    l1 = cl.l1_robustness(res.phi_x, res.phi_u, res.V, e, e)
+    assert l1 <= res.tau + FEAS_TOL
+    stacked = np.concatenate([res.phi_x, res.phi_u], axis=1)
+    lower, upper, _ = cl.hinf_bounds(stacked)
+    v = np.linalg.norm(res.V, 2)
+    assert math.sqrt(2) * e * upper + v < 1                 # the H-infinity term, certified
+    assert math.sqrt(2) * e * lower + v <= res.gamma        # the engine's gamma is not below it
+
+
+def test_repr_is_short_and_says_proven(di_bracket):
+    _, r = di_bracket
+    text = repr(r)
+    assert len(text) < 300 and "proven" in text and "NOT" not in text
+    assert r.ratio == pytest.approx(r.eps_infeasible / r.eps)
+    assert all(outcome in ("certified", "infeasible", "unsettled") for _, outcome, _ in r.probes)
+
+
+class _FakeEngine:
+    """Certifies below ``a``, cannot decide in ``[a, b)``, proves infeasibility from ``b``."""
+
+    def __init__(self, a, b):
+        self.a, self.b, self.calls = a, b, []
+
+    def synthesize(self, prob, L, uncertainty, sigma_eta):
+        e = uncertainty.eps_A_inf
+        self.calls.append(e)
+        if e < self.a:
+            return ("design", e)
+        if e < self.b:
+            raise cl.SearchInconclusiveError(f"unsettled at {e}")
+        raise cl.InfeasibleError(f"infeasible at {e}", family="fake family", proof="fake proof")
+
+
+def _fake(monkeypatch, a, b, l1=0.5):
+    engine = _FakeEngine(a, b)
+    monkeypatch.setattr(certifiable, "synthesize", engine.synthesize)
+    # smallest_tau linear in eps with slope 1/l1: the L1 threshold is l1
+    monkeypatch.setattr(certifiable, "smallest_tau", lambda prob, unc, L: unc.eps_A_inf / l1)
+    return engine
+
+
+def test_bisection_brackets_a_decided_edge(monkeypatch, di_bracket):
+    engine = _fake(monkeypatch, 0.0123, 0.0123)
+    r = certifiable.largest_certifiable_eps(di_bracket[0], 5)
+    assert r.proven and r.eps < 0.0123 <= r.eps_infeasible <= 1.04 * r.eps
+    assert r.eps_l1 == pytest.approx(0.5) and r.family == "fake family"
+    assert r.design == ("design", r.eps) and len(engine.calls) <= certifiable.MAX_PROBES
+
+
+def test_an_unsettled_window_is_not_called_proven(monkeypatch, di_bracket):
+    _fake(monkeypatch, 0.01, 0.02)
+    r = certifiable.largest_certifiable_eps(di_bracket[0], 5)
+    assert not r.proven and r.unsettled
+    assert r.eps < 0.01 and r.eps_infeasible >= 0.02       # each end is what it claims
+    assert all(r.eps < u < r.eps_infeasible for u in r.unsettled)
+    assert "NOT proven" in repr(r)
+
+
+def test_no_design_at_any_eps(monkeypatch, di_bracket):
+    _fake(monkeypatch, 0.0, 0.0)
+    r = certifiable.largest_certifiable_eps(di_bracket[0], 5, max_probes=30)
+    assert r.eps == 0.0 and r.design is None and not r.proven
+    assert r.eps_infeasible < certifiable.EPS_FLOOR * certifiable.STEP_DOWN
+    assert r.ratio == math.inf
+
+
+def test_l1_threshold_is_the_lp_edge(di_bracket):
+    prob, r = di_bracket
+    t_hi = cl.smallest_tau(prob, cl.Uncertainty.uniform(r.eps_l1), L)
+    t_lo = cl.smallest_tau(prob, cl.Uncertainty.uniform(r.eps_l1 / (1 + 2 * certifiable.LP_RTOL)), L)
+    assert t_hi >= 1 > t_lo
