@@ -25,7 +25,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from ..errors import InfeasibleError, SearchInconclusiveError
+from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from ..validation import MAX_FIR_LENGTH, as_nonneg, as_positive_int, as_real, check_type
@@ -97,8 +97,17 @@ class CertifiableEps:
                 f"sigma_eta={self.sigma_eta:g}, {state})")
 
 
-def _l1_threshold(prob, L):
-    """The smallest ``eps`` (within ``LP_RTOL``) at which ``smallest_tau >= 1``.
+def l1_edge(prob, L):
+    """The smallest ``eps`` (within ``LP_RTOL``) at which ``smallest_tau >= 1``: above it the
+    L1 family of (3.6) alone is infeasible, whatever the constraint sets, noise and ``x0``
+    (only the model ``(A, B)`` and ``L`` enter).
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR
+        Only its system is used.
+    L : int
+        FIR length.
 
     ``t(eps) = smallest_tau`` is a minimum over the responses of functions affine in ``eps``,
     hence concave, and ``t(0) >= 0``: the chord gives ``t(e) >= (e / h) t(h)`` for
@@ -112,14 +121,27 @@ def _l1_threshold(prob, L):
         The threshold found and ``smallest_tau`` there (``>= 1``).
     """
     h = 1.0
-    t = smallest_tau(prob, Uncertainty.uniform(h), L)
+    try:
+        t = smallest_tau(prob, Uncertainty.uniform(h), L)
+    except SolverFailedError:           # eps = 1 is proven by arithmetic all the same
+        return h, 1.0
     for _ in range(40):
         if t <= 1 + LP_RTOL or h / t < EPS_FLOOR:
             break
-        t_next = smallest_tau(prob, Uncertainty.uniform(h / t), L)
-        if t_next < 1:                  # the LP's own tolerance: keep the last proven point
+        # At h / t the chord says t >= 1; the LP may miss that by its own tolerance (or not
+        # solve): then a little above, and else keep the last point it proved.
+        found = None
+        for widen in (1.0, 1 + LP_RTOL, 1 + 10 * LP_RTOL):
+            try:
+                t_next = smallest_tau(prob, Uncertainty.uniform(h / t * widen), L)
+            except SolverFailedError:
+                continue
+            if t_next >= 1:
+                found = (h / t * widen, t_next)
+                break
+        if found is None or found[0] >= h:
             break
-        h, t = h / t, t_next
+        h, t = found
     return h, t
 
 
@@ -153,14 +175,16 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
     TypeError, ValueError
         For bad arguments, before any solve.
     SolverFailedError
-        When the linear program :func:`smallest_tau` cannot be solved.
+        Never from the linear program :func:`smallest_tau` (an unsolved LP leaves the L1
+        threshold at the last point it proved); from :func:`synthesize` only as
+        :class:`cslqr_lib.SearchInconclusiveError`, recorded as unsettled.
     """
     check_type(prob, "prob", ConstrainedLQR)
     L = as_positive_int(L, "L", MAX_FIR_LENGTH)
     sigma_eta = as_nonneg(sigma_eta, "sigma_eta")
     rtol = as_real(rtol, "rtol", 1e-4, 1.0)
     max_probes = as_positive_int(max_probes, "max_probes", 100)
-    eps_l1, tau_l1 = _l1_threshold(prob, L)
+    eps_l1, tau_l1 = l1_edge(prob, L)
     hi, family = eps_l1, "L1 robustness (tau)"
     proof = (f"the linear program smallest_tau: the smallest L1 term is {tau_l1:.6g} >= 1 at "
              f"eps = {eps_l1:.6g}, L = {L}")
@@ -205,4 +229,4 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
                           sigma_eta=sigma_eta, probes=tuple(probes))
 
 
-__all__ = ["CertifiableEps", "largest_certifiable_eps"]
+__all__ = ["CertifiableEps", "l1_edge", "largest_certifiable_eps"]
