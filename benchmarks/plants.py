@@ -18,12 +18,10 @@ import argparse
 import time
 import warnings
 
-import numpy as np
-
 import cslqr_lib as cl
 from cslqr_lib.model import plants
+from cslqr_lib.notebook import own_plant
 
-EPS_REF = 0.01
 L_TABLE = 15
 L_QUAD = 20
 TABLE_PLANTS = ("double_integrator", "graph_laplacian", "cart_pole", "cessna_citation",
@@ -33,41 +31,17 @@ MAP_SIGMA = (0.02, 0.05, 0.1, 0.2)
 MAP_X0 = (0.0, 1.0, 2.0, 4.0)
 
 
-def row(name, L, rtol=0.04, max_probes=16):
-    """One line of the table: plant ``name`` at FIR length ``L``.
-
-    Returns
-    -------
-    (str, CertifiableEps)
-    """
-    p = plants.plant(name)
-    prob = p.problem()
-    tau_ref = cl.smallest_tau(prob, cl.Uncertainty.uniform(EPS_REF), L)
-    start = time.perf_counter()
-    r = cl.largest_certifiable_eps(prob, L, rtol=rtol, max_probes=max_probes)
-    seconds = time.perf_counter() - start
-    status = "yes" if r.proven else ("unsettled " + ", ".join(f"{u:.3g}" for u in r.unsettled)
-                                     if r.unsettled else "bracket wider")
-    line = (f"| {name} | {p.n} | {p.d} | {L} | {r.eps:.3g} | {r.eps_infeasible:.3g} | {status} | "
-            f"{r.family} | {r.eps_l1:.3g} | {tau_ref:.3g} | {len(r.probes)} | {seconds:.0f} |")
-    return line, r
-
-
-HEADER = ("| plant | n | d | L | largest certified eps | proven infeasible at | proven | binding "
-          "family there | L1 edge (smallest_tau = 1) | smallest_tau at eps = 0.01 | syntheses "
-          "| seconds |\n|---|---|---|---|---|---|---|---|---|---|---|---|")
-
-
 def table(names, L):
-    print(HEADER, flush=True)
+    print(own_plant.HEADER, flush=True)
     for name in names:
-        print(row(name, L)[0], flush=True)
+        print(own_plant.row(name, L).markdown(), flush=True)
 
 
 def quadrotor():
-    print(HEADER, flush=True)
-    line, r = row("quadrotor", L_QUAD, rtol=0.1, max_probes=10)
-    print(line, flush=True)
+    print(own_plant.HEADER, flush=True)
+    line = own_plant.row("quadrotor", L_QUAD, rtol=0.1, max_probes=10)
+    r = line.result
+    print(line.markdown(), flush=True)
     print("probes: " + ", ".join(f"{e:.3g} {o} {s:.0f}s" for e, o, s in r.probes), flush=True)
     if r.design is not None:
         prob = plants.quadrotor().problem()
@@ -80,22 +54,17 @@ def quadrotor():
 
 
 def certmap(name):
-    """The largest certifiable eps of plant ``name`` over L, sigma_w and ||x0|| (one factor at
-    a time, the others at the plant's own values and L = 15)."""
+    """The largest certifiable eps of plant ``name`` over L, sigma_w and ||x0||_inf (one factor
+    at a time, the others at the plant's own values and L = 15)."""
     p = plants.plant(name)
-    direction = p.x0 / max(np.max(np.abs(p.x0)), 1e-300) if np.any(p.x0) else np.eye(p.n)[0]
     print(f"map of {name}: one factor at a time (others: L = {L_TABLE}, sigma_w = "
           f"{p.sigma_w:g}, x0 = {p.x0})\n\n| factor | value | largest certified eps | proven "
-          "infeasible at | binding family | seconds |\n|---|---|---|---|---|---|", flush=True)
-    cases = ([("L", L, p.problem(), L) for L in MAP_L]
-             + [("sigma_w", s, p.problem(sigma_w=s), L_TABLE) for s in MAP_SIGMA]
-             + [("x0_inf", a, p.problem(x0=a * direction), L_TABLE) for a in MAP_X0])
-    for factor, value, prob, L in cases:
-        start = time.perf_counter()
-        r = cl.largest_certifiable_eps(prob, L)
-        flag = "" if r.proven else " (not proven)"
-        print(f"| {factor} | {value:g} | {r.eps:.3g}{flag} | {r.eps_infeasible:.3g} | "
-              f"{r.family} | {time.perf_counter() - start:.0f} |", flush=True)
+          "infeasible at | binding family |\n|---|---|---|---|---|", flush=True)
+    for factor, values in (("L", MAP_L), ("sigma_w", MAP_SIGMA), ("x0", MAP_X0)):
+        for value, r in own_plant.certmap(name, factor, values, L=L_TABLE):
+            flag = "" if r.proven else " (not proven)"
+            print(f"| {factor} | {value:g} | {r.eps:.3g}{flag} | {r.eps_infeasible:.3g} | "
+                  f"{r.family} |", flush=True)
 
 
 def main(argv=None):

@@ -18,14 +18,14 @@ What proves infeasibility, cheapest first:
   threshold is located first by bisection on the LP;
 * otherwise :func:`cslqr_lib.sls.synthesis.synthesize` itself: its
   :class:`cslqr_lib.InfeasibleError` carries the proof (``.proof``) and the binding family
-  (``.family``); a :class:`cslqr_lib.SearchInconclusiveError` proves nothing and is recorded
-  as *unsettled* (the bracket above it is then not proven, :attr:`CertifiableEps.proven`).
+  (``.family``); a :class:`cslqr_lib.SearchInconclusiveError` (or any other
+  :class:`cslqr_lib.SolverFailedError`) proves nothing and is recorded as *unsettled* (the bracket above it is then not proven, :attr:`CertifiableEps.proven`).
 """
 import math
 import time
 from dataclasses import dataclass, field
 
-from ..errors import InfeasibleError, SearchInconclusiveError, SolverFailedError
+from ..errors import InfeasibleError, SolverFailedError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
 from ..validation import MAX_FIR_LENGTH, as_nonneg, as_positive_int, as_real, check_type
@@ -175,9 +175,10 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
     TypeError, ValueError
         For bad arguments, before any solve.
     SolverFailedError
-        Never from the linear program :func:`smallest_tau` (an unsolved LP leaves the L1
-        threshold at the last point it proved); from :func:`synthesize` only as
-        :class:`cslqr_lib.SearchInconclusiveError`, recorded as unsettled.
+        Never: an unsolved linear program :func:`smallest_tau` leaves the L1 edge at the last
+        point it proved, and a synthesis that neither certifies nor proves
+        (:class:`cslqr_lib.SearchInconclusiveError`, or every solver failing) is recorded as
+        unsettled.
     """
     check_type(prob, "prob", ConstrainedLQR)
     L = as_positive_int(L, "L", MAX_FIR_LENGTH)
@@ -199,7 +200,7 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
             hi, family, proof = eps, exc.family, exc.proof
             probes.append((eps, "infeasible", time.perf_counter() - start))
             return "infeasible"
-        except SearchInconclusiveError:
+        except SolverFailedError:       # SearchInconclusiveError, or every solver failed
             unsettled.append(eps)
             probes.append((eps, "unsettled", time.perf_counter() - start))
             return "unsettled"

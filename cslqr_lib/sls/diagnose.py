@@ -231,8 +231,12 @@ def _which_set(rows):
 
 
 def _longer_fir_hint(design, tau_min):
-    """``"; or increase L (...)"`` when the smallest L1 term is smaller at ``2 L``."""
-    longer = smallest_tau(design.prob, design.unc, 2 * design.L, design.paper_l1)
+    """``"; or increase L (...)"`` when the smallest L1 term is smaller at ``2 L`` (no hint when
+    that linear program cannot be solved: the hint is advice, the proof stands without it)."""
+    try:
+        longer = smallest_tau(design.prob, design.unc, 2 * design.L, design.paper_l1)
+    except SolverFailedError:
+        return ""
     if longer < tau_min * 0.99:
         return (f", or increase L (the smallest L1 term is {longer:.4f} at L = {2 * design.L}"
                 f" against {tau_min:.4f} at L = {design.L})")

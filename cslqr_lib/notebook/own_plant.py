@@ -1,0 +1,160 @@
+"""The back end of notebook 09 ("Your own plant") and of ``benchmarks/plants.py``: where the
+certificate of Theorem 3.1 exists on the plant library (:mod:`cslqr_lib.model.plants`).
+
+* :func:`library`: the plants, their sizes, sample times and sources;
+* :func:`row`: one line of the table (the largest certifiable ``eps`` of (3.6) by
+  :func:`cslqr_lib.largest_certifiable_eps`, its proven-infeasible end and binding family, the
+  L1 edge :func:`cslqr_lib.sls.certifiable.l1_edge` and ``smallest_tau`` at ``eps = 0.01``);
+* :func:`certmap`: the largest certifiable ``eps`` of one plant over ``L``, ``sigma_w`` or
+  ``||x0||_inf``, one factor at a time;
+* :func:`l1_edges`: the L1 edge over ``L`` (only ``(A, B)`` and ``L`` enter it: no box, noise
+  level or initial condition can move it).
+"""
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import plants
+from ..model.systems import Uncertainty
+from ..sls.certifiable import CertifiableEps, l1_edge, largest_certifiable_eps
+from ..sls.diagnose import smallest_tau
+
+EPS_REF = 0.01          # the reference eps of the table's smallest_tau column
+HEADER = ("| plant | n | d | L | largest certified eps | proven infeasible at | proven | binding "
+          "family there | L1 edge | smallest_tau at eps = 0.01 | syntheses | seconds |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def library():
+    """The plant library, one line each.
+
+    Returns
+    -------
+    list of tuple
+        ``(name, n, d, dt or None, source)``.
+    """
+    return [(p.name, p.n, p.d, p.dt, p.source) for p in (plants.plant(k) for k in plants.PLANTS)]
+
+
+@dataclass(frozen=True, eq=False)
+class Row:
+    """One plant of the table.
+
+    Attributes
+    ----------
+    name : str
+    n, d, L : int
+    result : CertifiableEps
+    tau_ref : float
+        ``smallest_tau`` at ``eps = EPS_REF``.
+    seconds : float
+        Wall time of :func:`cslqr_lib.largest_certifiable_eps`.
+    """
+
+    name: str
+    n: int
+    d: int
+    L: int
+    result: CertifiableEps
+    tau_ref: float
+    seconds: float
+
+    def markdown(self):
+        """The row as a line of :data:`HEADER`'s markdown table.
+
+        Returns
+        -------
+        str
+        """
+        r = self.result
+        status = "yes" if r.proven else (
+            "no: unsettled at " + ", ".join(f"{u:.3g}" for u in r.unsettled)
+            if r.unsettled else "no: bracket wider")
+        return (f"| {self.name} | {self.n} | {self.d} | {self.L} | {r.eps:.3g} | "
+                f"{r.eps_infeasible:.3g} | {status} | {r.family} | {r.eps_l1:.3g} | "
+                f"{self.tau_ref:.3g} | {len(r.probes)} | {self.seconds:.0f} |")
+
+
+def row(name, L, rtol=0.04, max_probes=16):
+    """The table's line for library plant ``name`` (its own boxes, noise, weights and ``x0``).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`cslqr_lib.model.plants.PLANTS`.
+    L : int
+        FIR length.
+    rtol, max_probes
+        Passed to :func:`cslqr_lib.largest_certifiable_eps`.
+
+    Returns
+    -------
+    Row
+    """
+    p = plants.plant(name)
+    prob = p.problem()
+    tau_ref = smallest_tau(prob, Uncertainty.uniform(EPS_REF), L)
+    start = time.perf_counter()
+    r = largest_certifiable_eps(prob, L, rtol=rtol, max_probes=max_probes)
+    return Row(name, p.n, p.d, L, r, tau_ref, time.perf_counter() - start)
+
+
+def certmap(name, factor, values, L=15, rtol=0.04):
+    """The largest certifiable ``eps`` of plant ``name`` as one factor moves, the others at the
+    plant's own values.
+
+    Parameters
+    ----------
+    name : str
+        A library plant.
+    factor : {"L", "sigma_w", "x0"}
+        ``"x0"``: ``x0 = a * x0_ref / ||x0_ref||_inf`` for each ``a`` in ``values`` (the first
+        coordinate's direction when ``x0_ref = 0``).
+    values : sequence of float
+        The factor's values.
+    L : int
+        FIR length when ``factor`` is not ``"L"``.
+    rtol : float
+        Passed to :func:`cslqr_lib.largest_certifiable_eps`.
+
+    Returns
+    -------
+    list of (float, CertifiableEps)
+    """
+    if factor not in ("L", "sigma_w", "x0"):
+        raise ValueError(f"factor must be 'L', 'sigma_w' or 'x0', got {factor!r}")
+    p = plants.plant(name)
+    top = float(np.max(np.abs(p.x0)))
+    direction = p.x0 / top if top > 0 else np.eye(p.n)[0]
+    out = []
+    for v in values:
+        if factor == "L":
+            prob, length = p.problem(), int(v)
+        elif factor == "sigma_w":
+            prob, length = p.problem(sigma_w=v), L
+        else:
+            prob, length = p.problem(x0=v * direction), L
+        out.append((v, largest_certifiable_eps(prob, length, rtol=rtol)))
+    return out
+
+
+def l1_edges(name, Ls):
+    """The L1 edge (the smallest ``eps`` with ``smallest_tau >= 1``) of plant ``name`` for each
+    FIR length.
+
+    Parameters
+    ----------
+    name : str
+        A library plant.
+    Ls : sequence of int
+
+    Returns
+    -------
+    list of (int, float)
+    """
+    prob = plants.plant(name).problem()
+    return [(L, l1_edge(prob, L)[0]) for L in Ls]
+
+
+__all__ = ["HEADER", "Row", "certmap", "l1_edges", "library", "row"]
