@@ -4,7 +4,11 @@
 The real engine on the double integrator (the cheap plant of the library; every plant at paper
 scale in benchmarks/plants.py), and the bisection's bookkeeping on a fake engine whose answers
 are known: a window where the engine can neither certify nor prove is reported as not proven."""
+import contextlib
+import io
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,13 +18,28 @@ import cslqr_lib.sls.certifiable as certifiable
 from cslqr_lib.model import plants
 from cslqr_lib.sls.loop import FEAS_TOL
 
-L = 8
+L = 6
+
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def readme_snippet():
+    """The python block of README's 'Will it certify?' subsection."""
+    text = README.read_text(encoding="utf-8")
+    section = text[text.index("### Will it certify?"):]
+    return re.search(r"^```python\n(.*?)^```", section, re.S | re.M).group(1)
 
 
 @pytest.fixture(scope="module")
 def di_bracket():
-    prob = plants.double_integrator_plant().problem()
-    return prob, cl.largest_certifiable_eps(prob, L)
+    """The README's snippet as written (the double integrator at L = 6): its prob and r."""
+    ns = {}
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        exec(readme_snippet(), ns)
+    assert "CertifiableEps(eps=" in out.getvalue()
+    assert ns["r"].L == L and np.array_equal(ns["prob"].x0, plants.double_integrator_plant().x0)
+    return ns["prob"], ns["r"]
 
 
 def test_design_at_095_certified_and_105_proven_infeasible(di_bracket):

@@ -26,7 +26,8 @@ from cslqr_lib.theory.suboptimality import Experiment
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
 THIN = ["01_sls_parametrisation", "02_robust_constraint_tightening", "03_fir_reduction",
-        "04_suboptimality_bounds", "05_estimation_theorem", "07_additive_vs_system_response"]
+        "04_suboptimality_bounds", "05_estimation_theorem", "07_additive_vs_system_response",
+        "09_your_own_plant"]
 MAX_CODE_LINES = 40
 
 
@@ -324,3 +325,21 @@ def test_07_each_reduction_wins_somewhere():
     small = report.duel(report.setting(2.0, [0.0, 0.0]), 15)
     assert small.additive is None and small.additive_error.proof
     assert small.sls is not None and not small.switch.additive_preferred
+
+
+# ----------------------------------------------------------------------------- 09
+def test_09_cart_pole_l1_edge_is_far_below_identification():
+    """Notebook 09: the cart-pole's L1 edge (only (A, B) and L enter it) is below 3e-3 and grows
+    with L; at eps = 0.01, L = 15 the smallest L1 term is above 4 (it must be below 1). The
+    table's claims (certified below, proven above) are tests/test_certifiable.py's."""
+    from cslqr_lib.model import plants
+    from cslqr_lib.notebook import own_plant
+    edges = own_plant.l1_edges("cart_pole", (8, 10))
+    assert all(e < 3e-3 for _, e in edges) and edges[0][1] < edges[1][1]
+    prob = plants.cart_pole().problem()
+    assert cl.smallest_tau(prob, cl.Uncertainty.uniform(edges[1][1]), 10) >= 1
+    assert cl.smallest_tau(prob, cl.Uncertainty.uniform(0.01), 15) > 4
+    # no box, noise level or x0 moves the edge: a looser problem has the same one
+    loose = plants.cart_pole().problem(x0=np.zeros(4), sigma_w=1e-6)
+    from cslqr_lib.sls.certifiable import l1_edge
+    assert l1_edge(loose, 10)[0] == pytest.approx(edges[1][1], rel=1e-6)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cslqr_lib as cl
-from cslqr_lib.model import plants
+from cslqr_lib.model import plant, plants
 
 NAMES = sorted(plants.PLANTS)
 
@@ -38,7 +38,7 @@ def test_zoh_against_python_control(name):
 def test_zoh_of_the_double_integrator_by_hand():
     # xddot = u: A = [[1, h], [0, 1]], B = [h^2/2, h], exactly
     h = 0.3
-    s = plants._zoh(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), h)
+    s = plant.zoh(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), h)
     np.testing.assert_allclose(s.A, [[1, h], [0, 1]], atol=1e-14)
     np.testing.assert_allclose(s.B, [[h * h / 2], [h]], atol=1e-14)
 

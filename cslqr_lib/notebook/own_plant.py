@@ -85,7 +85,9 @@ def row(name, L, rtol=0.04, max_probes=16):
         A key of :data:`cslqr_lib.model.plants.PLANTS`.
     L : int
         FIR length.
-    rtol, max_probes
+    rtol : float
+        Passed to :func:`cslqr_lib.largest_certifiable_eps`.
+    max_probes : int
         Passed to :func:`cslqr_lib.largest_certifiable_eps`.
 
     Returns

@@ -102,6 +102,12 @@ def l1_edge(prob, L):
     L1 family of (3.6) alone is infeasible, whatever the constraint sets, noise and ``x0``
     (only the model ``(A, B)`` and ``L`` enter).
 
+    ``t(eps) = smallest_tau`` is a minimum over the responses of functions affine in ``eps``,
+    hence concave, and ``t(0) >= 0``: the chord gives ``t(e) >= (e / h) t(h)`` for
+    ``e <= h``, so ``h' = h / t(h)`` still has ``t(h') >= 1``. The iteration from ``h = 1``
+    (where ``t >= 1`` because ``Phi_x(1) = I``) decreases to the edge (in one step where
+    ``t`` is linear); each ``h`` is checked by its own LP.
+
     Parameters
     ----------
     prob : ConstrainedLQR
@@ -109,16 +115,10 @@ def l1_edge(prob, L):
     L : int
         FIR length.
 
-    ``t(eps) = smallest_tau`` is a minimum over the responses of functions affine in ``eps``,
-    hence concave, and ``t(0) >= 0``: the chord gives ``t(e) >= (e / h) t(h)`` for
-    ``e <= h``, so ``h' = h / t(h)`` still has ``t(h') >= 1``. The iteration from ``h = 1``
-    (where ``t >= 1`` because ``Phi_x(1) = I``) decreases to the threshold (in one step where
-    ``t`` is linear); each ``h`` is checked by its own LP.
-
     Returns
     -------
     (float, float)
-        The threshold found and ``smallest_tau`` there (``>= 1``).
+        The edge found and ``smallest_tau`` there (``>= 1``).
     """
     h = 1.0
     try:
