@@ -5,8 +5,10 @@ For every plant of :mod:`cslqr_lib.model.plants` (its own boxes, noise, weights 
 (:func:`cslqr_lib.largest_certifiable_eps`: the certified end, the proven-infeasible end, the
 family that binds there), the smallest L1 term :func:`cslqr_lib.smallest_tau` at the reference
 ``eps = 0.01``, the time; the quadrotor at ``L = 20`` (its design synthesised again at the
-certified eps, with the time printed); and a map of the largest certifiable eps of one plant
-over ``L``, ``sigma_w`` and ``||x0||``.
+certified eps, with the time printed); a map of the largest certifiable eps of one plant
+over ``L``, ``sigma_w`` and ``||x0||``; and how conservative the certificate is: the largest eps
+at which the certified design (and the nominal one) stays safe on sampled boundary systems
+(:mod:`cslqr_lib.analysis.conservatism`).
 
     .venv/bin/python benchmarks/plants.py                      # table, quadrotor, map
     .venv/bin/python benchmarks/plants.py --part table --plants cart_pole,graph_laplacian
@@ -19,6 +21,7 @@ import time
 import warnings
 
 import cslqr_lib as cl
+from cslqr_lib.analysis.conservatism import largest_sampled_safe_eps
 from cslqr_lib.model import plants
 from cslqr_lib.notebook import own_plant
 
@@ -67,9 +70,31 @@ def certmap(name):
                   f"{r.family} |", flush=True)
 
 
+def conservatism(names, L, count=20):
+    """Per plant: the certified eps against the largest eps at which the certified design and
+    the nominal one stay safe on ``count`` sampled boundary systems (exact worst cases)."""
+    print(f"| plant | L | certified eps | certified design safe on {count} samples up to | "
+          "nominal design safe up to | ratio (certified design) |\n|---|---|---|---|---|---|",
+          flush=True)
+    for name in names:
+        prob = plants.plant(name).problem()
+        r = cl.largest_certifiable_eps(prob, L)
+        if r.design is None:
+            print(f"| {name} | {L} | none | - | - | - |", flush=True)
+            continue
+        robust = largest_sampled_safe_eps(r.design, prob, r.eps, count=count)
+        try:
+            nominal = largest_sampled_safe_eps(cl.synthesize(prob, L), prob, r.eps, count=count)
+            nom = f"{nominal.eps_safe:.3g} (unsafe at {nominal.eps_unsafe:.3g})"
+        except (cl.InfeasibleError, cl.SolverFailedError) as exc:
+            nom = f"no nominal design ({type(exc).__name__})"
+        print(f"| {name} | {L} | {r.eps:.3g} | {robust.eps_safe:.3g} (unsafe at "
+              f"{robust.eps_unsafe:.3g}) | {nom} | {robust.eps_safe / r.eps:.1f} |", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--part", choices=("all", "table", "quadrotor", "map"), default="all")
+    ap.add_argument("--part", choices=("all", "table", "quadrotor", "map", "conservatism"), default="all")
     ap.add_argument("--plants", default=",".join(TABLE_PLANTS))
     ap.add_argument("--plant", default="double_integrator", help="the plant of the map")
     ap.add_argument("--L", type=int, default=L_TABLE)
@@ -81,6 +106,8 @@ def main(argv=None):
         quadrotor()
     if args.part in ("all", "map"):
         certmap(args.plant)
+    if args.part in ("all", "conservatism"):
+        conservatism(args.plants.split(","), args.L)
 
 
 if __name__ == "__main__":
