@@ -57,6 +57,7 @@ bench: venv
 	$(PY) benchmarks/figures.py
 	$(PY) benchmarks/safety.py --fast
 	$(PY) benchmarks/bootstrap.py --quick
+	$(PY) benchmarks/plants.py --part table --plants double_integrator
 
 clean:
 	rm -rf $(VENV) .pytest_cache _build
