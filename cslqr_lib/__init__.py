@@ -12,6 +12,7 @@ import importlib
 
 # public name -> the module (relative to this package) that defines it
 _EXPORTS = {
+    "CertifiableEps": ".sls.certifiable",
     "ConstrainedLQR": ".model.problem",
     "DataError": ".errors",
     "GapDetails": ".sls.doubly_robust",
@@ -32,6 +33,7 @@ _EXPORTS = {
     "hinf_bounds": ".sls.norms",
     "hinf_norm": ".sls.norms",
     "l1_norm": ".sls.norms",
+    "largest_certifiable_eps": ".sls.certifiable",
     "l1_robustness": ".sls.constraints",
     "least_squares": ".learning.least_squares",
     "perturb": ".model.systems",

@@ -1,0 +1,114 @@
+"""Where the certificate of Theorem 3.1 exists on the plant library (issue 17).
+
+For every plant of :mod:`cslqr_lib.model.plants` (its own boxes, noise, weights and reference
+``x0``): the largest uniform model error with a certified design of (3.6)
+(:func:`cslqr_lib.largest_certifiable_eps`: the certified end, the proven-infeasible end, the
+family that binds there), the smallest L1 term :func:`cslqr_lib.smallest_tau` at the reference
+``eps = 0.01``, the time; the quadrotor at ``L = 20`` (its design synthesised again at the
+certified eps, with the time printed); a map of the largest certifiable eps of one plant
+over ``L``, ``sigma_w`` and ``||x0||``; and how conservative the certificate is: the largest eps
+at which the certified design (and the nominal one) stays safe on sampled boundary systems
+(:mod:`cslqr_lib.analysis.conservatism`).
+
+    .venv/bin/python benchmarks/plants.py                      # table, quadrotor, map
+    .venv/bin/python benchmarks/plants.py --part table --plants cart_pole,graph_laplacian
+    .venv/bin/python benchmarks/plants.py --part map --plant double_integrator
+
+Prints markdown tables (copied by hand into benchmarks/README.md).
+"""
+import argparse
+import time
+import warnings
+
+import cslqr_lib as cl
+from cslqr_lib.analysis.conservatism import largest_sampled_safe_eps
+from cslqr_lib.model import plants
+from cslqr_lib.notebook import own_plant
+
+L_TABLE = 15
+L_QUAD = 20
+TABLE_PLANTS = ("double_integrator", "graph_laplacian", "cart_pole", "cessna_citation",
+                "thermal_network")
+MAP_L = (5, 8, 10, 15, 20, 30)
+MAP_SIGMA = (0.02, 0.05, 0.1, 0.2)
+MAP_X0 = (0.0, 1.0, 2.0, 4.0)
+
+
+def table(names, L):
+    print(own_plant.HEADER, flush=True)
+    for name in names:
+        print(own_plant.row(name, L).markdown(), flush=True)
+
+
+def quadrotor():
+    print(own_plant.HEADER, flush=True)
+    line = own_plant.row("quadrotor", L_QUAD, rtol=0.1, max_probes=10)
+    r = line.result
+    print(line.markdown(), flush=True)
+    print("probes: " + ", ".join(f"{e:.3g} {o} {s:.0f}s" for e, o, s in r.probes), flush=True)
+    if r.design is not None:
+        prob = plants.quadrotor().problem()
+        start = time.perf_counter()
+        res = cl.synthesize(prob, L_QUAD, uncertainty=cl.Uncertainty.uniform(r.eps))
+        print(f"quadrotor synthesised at eps = {r.eps:.4g}, L = {L_QUAD}: "
+              f"{time.perf_counter() - start:.1f} s, tau = {res.tau:.4g}, gamma = "
+              f"{res.gamma:.4g}, bound J/(1-gamma) = {res.bound:.5g}, {res.n_solves} solves",
+              flush=True)
+
+
+def certmap(name):
+    """The largest certifiable eps of plant ``name`` over L, sigma_w and ||x0||_inf (one factor
+    at a time, the others at the plant's own values and L = 15)."""
+    p = plants.plant(name)
+    print(f"map of {name}: one factor at a time (others: L = {L_TABLE}, sigma_w = "
+          f"{p.sigma_w:g}, x0 = {p.x0})\n\n| factor | value | largest certified eps | proven "
+          "infeasible at | binding family |\n|---|---|---|---|---|", flush=True)
+    for factor, values in (("L", MAP_L), ("sigma_w", MAP_SIGMA), ("x0", MAP_X0)):
+        for value, r in own_plant.certmap(name, factor, values, L=L_TABLE):
+            flag = "" if r.proven else " (not proven)"
+            print(f"| {factor} | {value:g} | {r.eps:.3g}{flag} | {r.eps_infeasible:.3g} | "
+                  f"{r.family} |", flush=True)
+
+
+def conservatism(names, L, count=20):
+    """Per plant: the certified eps against the largest eps at which the certified design and
+    the nominal one stay safe on ``count`` sampled boundary systems (exact worst cases)."""
+    print(f"| plant | L | certified eps | certified design safe on {count} samples up to | "
+          "nominal design safe up to | ratio (certified design) |\n|---|---|---|---|---|---|",
+          flush=True)
+    for name in names:
+        prob = plants.plant(name).problem()
+        r = cl.largest_certifiable_eps(prob, L)
+        if r.design is None:
+            print(f"| {name} | {L} | none | - | - | - |", flush=True)
+            continue
+        robust = largest_sampled_safe_eps(r.design, prob, r.eps, count=count)
+        try:
+            nominal = largest_sampled_safe_eps(cl.synthesize(prob, L), prob, r.eps, count=count)
+            nom = f"{nominal.eps_safe:.3g} (unsafe at {nominal.eps_unsafe:.3g})"
+        except (cl.InfeasibleError, cl.SolverFailedError) as exc:
+            nom = f"no nominal design ({type(exc).__name__})"
+        print(f"| {name} | {L} | {r.eps:.3g} | {robust.eps_safe:.3g} (unsafe at "
+              f"{robust.eps_unsafe:.3g}) | {nom} | {robust.eps_safe / r.eps:.1f} |", flush=True)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--part", choices=("all", "table", "quadrotor", "map", "conservatism"), default="all")
+    ap.add_argument("--plants", default=",".join(TABLE_PLANTS))
+    ap.add_argument("--plant", default="double_integrator", help="the plant of the map")
+    ap.add_argument("--L", type=int, default=L_TABLE)
+    args = ap.parse_args(argv)
+    warnings.simplefilter("ignore", RuntimeWarning)
+    if args.part in ("all", "table"):
+        table(args.plants.split(","), args.L)
+    if args.part in ("all", "quadrotor"):
+        quadrotor()
+    if args.part in ("all", "map"):
+        certmap(args.plant)
+    if args.part in ("all", "conservatism"):
+        conservatism(args.plants.split(","), args.L)
+
+
+if __name__ == "__main__":
+    main()
