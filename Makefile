@@ -34,10 +34,13 @@ app: venv
 	$(VENV)/bin/voila --no-browser --Voila.ip=127.0.0.1 --show_tracebacks=True --VoilaExecutor.timeout=600 notebooks/
 
 # Fast mode (CSLQR_FAST=1) shrinks trial counts and sweep grids; same code paths. Both steps run
-# on every core (pytest-xdist). The notebooks run once, under nbmake, in a copy (--overwrite keeps
-# their outputs there); the book test renders those outputs instead of executing them again.
+# under pytest-xdist with three workers: on two cores a third of the suite's wall time is spent
+# waiting (the pip route on the package index, the browser, subprocesses), which a third worker
+# fills (README: the measured times). The notebooks run once, under nbmake, in a
+# copy (--overwrite keeps their outputs there); the book test renders those outputs instead of
+# executing them again.
 NB_RUN := test-artifacts/notebooks
-XDIST  ?= -n 2
+XDIST  ?= -n 3
 test: venv
 	rm -rf $(NB_RUN) && mkdir -p $(NB_RUN) && cp notebooks/*.ipynb $(NB_RUN)/
 	CSLQR_FAST=1 MPLBACKEND=Agg $(PY) -m pytest -q $(XDIST) --nbmake --nbmake-timeout=300 --overwrite $(NB_RUN)
