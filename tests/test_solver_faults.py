@@ -65,6 +65,9 @@ def test_raising_clarabel_falls_back_to_scs(prob, reference, monkeypatch):
 
 
 def test_inaccurate_status_is_not_accepted(prob, monkeypatch):
+    # The status word here is the test's own injection (the same on every processor), and the
+    # verdict is _certified's numpy residuals: the engine must not keep Clarabel's point when it
+    # is labelled inaccurate, and what it returns instead (SCS's) must meet the certificate.
     original = CLARABEL.invert
 
     def inaccurate(self, solution, inverse_data):

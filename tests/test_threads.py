@@ -31,3 +31,10 @@ def test_each_thread_has_its_own_programs():
     with ThreadPoolExecutor(max_workers=1) as pool:
         in_thread = pool.submit(lambda: (_design(0.005), compiled.compiled_programs())[1]).result()
     assert in_thread >= 1 and compiled.compiled_programs() == before
+
+
+def test_a_limited_kind_keeps_only_its_newest_programs():
+    built = [compiled.cached(("test-limit", i), lambda i=i: object(), limit=2) for i in range(4)]
+    assert compiled.cached(("test-limit", 3), lambda: None, limit=2) is built[3]
+    assert compiled.cached(("test-limit", 2), lambda: None, limit=2) is built[2]
+    assert compiled.cached(("test-limit", 0), lambda: "rebuilt", limit=2) == "rebuilt"

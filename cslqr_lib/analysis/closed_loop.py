@@ -18,10 +18,11 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg import solve_discrete_are, solve_discrete_lyapunov
+from scipy.linalg import solve_discrete_lyapunov
 
 from ..validation import as_matrix, as_positive_int, check_type
 from ..sls.norms import hinf_bounds
+from ..sls.optimum import lqr_tail
 from ..model.problem import sqrt_psd
 from ..model.systems import LinearSystem
 from .gain_sign import spectral_radius, warn_if_negated
@@ -336,14 +337,15 @@ def lqr_cost(system, Q, R):
     -------
     float
     """
-    return float(np.sqrt(np.trace(_dare(system, Q, R)[0])))
+    return float(np.sqrt(np.trace(_lqr(system, Q, R)[1])))
 
 
-def _dare(system, Q, R):
-    """``(P, R)``: the stabilising solution of the discrete Riccati equation, and ``R`` checked."""
+def _lqr(system, Q, R):
+    """``(K, P)`` of :func:`cslqr_lib.sls.optimum.lqr_tail` (the one DARE solve of the library)
+    with ``Q`` and ``R`` checked."""
     Q = as_matrix(Q, "Q", (system.n, system.n))
     R = as_matrix(R, "R", (system.d, system.d))
-    return solve_discrete_are(system.A, system.B, Q, R), R
+    return lqr_tail(system.A, system.B, Q, R)
 
 
 def lqr_gain(system, Q, R):
@@ -363,6 +365,4 @@ def lqr_gain(system, Q, R):
     -------
     numpy.ndarray, shape (d, n)
     """
-    P, R = _dare(system, Q, R)
-    A, B = system.A, system.B
-    return -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    return _lqr(system, Q, R)[0]

@@ -22,14 +22,18 @@ def _cache():
     return _LOCAL.programs
 
 
-def cached(key, build_program):
+def cached(key, build_program, limit=None):
     """The program under ``key`` for this thread, built by ``build_program()`` the first time.
 
     Parameters
     ----------
-    key : hashable
-        What fixes the compilation (not the numbers loaded into the parameters).
+    key : tuple
+        What fixes the compilation (not the numbers loaded into the parameters); its first
+        entry names the kind of program.
     build_program : callable() -> object
+    limit : int or None
+        Keep at most this many programs of this kind (``key[0]``), dropping the oldest: for
+        programs whose key holds the data themselves (a plant), not only sizes.
 
     Returns
     -------
@@ -37,6 +41,10 @@ def cached(key, build_program):
     """
     programs = _cache()
     if key not in programs:
+        if limit is not None:
+            same = [k for k in programs if k[0] == key[0]]
+            for old in same[:max(0, len(same) - limit + 1)]:
+                del programs[old]
         programs[key] = build_program()
     return programs[key]
 

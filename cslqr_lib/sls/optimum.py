@@ -46,6 +46,7 @@ from ..model.problem import ConstrainedLQR, sqrt_psd
 from ..validation import MAX_FIR_LENGTH, as_positive_int, as_unit_interval, check_type
 from . import constraints as cons
 from . import program_rows
+from .compiled import cached
 from .solver import ProvenInfeasible, solve
 
 #: Relative margin on ``b`` seen by the solver in the upper-bound program (its point must meet
@@ -249,21 +250,15 @@ class _Program:
         return J, phi_x, phi_u, V
 
 
-_CACHE = {}
-_CACHE_SIZE = 16
-
-
 def _program(prob, L):
-    """The :class:`_Program` of ``prob`` at ``L``, cached per process on everything but ``x0``
-    (a Parameter), so that the safe learning loop's ``J_star`` from each episode's start re-solves
-    without recompiling."""
+    """The :class:`_Program` of ``prob`` at ``L``, in the engine's per-thread cache
+    (:mod:`.compiled`) on everything but ``x0`` (a Parameter), so that the safe learning loop's
+    ``J_star`` from each episode's start re-solves without recompiling; at most 16 kept, since
+    the key holds the plant's data."""
     data = (prob.system.A, prob.system.B, prob.Q, prob.R, prob.X.F, prob.X.b, prob.U.F, prob.U.b)
-    key = (L, float(prob.sigma_w)) + tuple((M.shape, np.asarray(M, float).tobytes()) for M in data)
-    if key not in _CACHE:
-        if len(_CACHE) >= _CACHE_SIZE:
-            _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = _Program(prob, L)
-    return _CACHE[key]
+    key = ("optimum", L, float(prob.sigma_w)) + tuple(
+        (M.shape, np.asarray(M, float).tobytes()) for M in data)
+    return cached(key, lambda: _Program(prob, L), limit=16)
 
 
 def constrained_optimum(prob, L=30, rtol=RTOL, L_max=480):
