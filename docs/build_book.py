@@ -50,8 +50,9 @@ def _wanted(executed=None):
         elif real.is_dir():
             for path in real.rglob("*"):
                 rel = path.relative_to(real)
-                if (path.is_file() and not SKIP & set(rel.parts) and path.suffix != ".py"
-                        and Path(name) / rel not in STAGED_ELSEWHERE):
+                hidden = any(part.startswith(".") for part in rel.parts)  # .pytest_cache/ ...
+                if (path.is_file() and not hidden and not SKIP & set(rel.parts)
+                        and path.suffix != ".py" and Path(name) / rel not in STAGED_ELSEWHERE):
                     files[Path(name) / rel] = path
         elif target not in OPTIONAL:
             raise SystemExit(f"build_book: {real} is missing; the book needs it")

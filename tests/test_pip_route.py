@@ -52,9 +52,13 @@ def copy(tmp_path_factory):
             (dest / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / rel)
     env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHONPATH"))}
+    # The README's command with two flags that change nothing the environment can do: --quiet,
+    # and --no-compile (no .pyc written at install; Python compiles what it imports on first
+    # use instead). Precompiling every module of the ~150 packages was a third of the
+    # install's CPU time, about 35 s here.
     proc = subprocess.run(["bash", "-c", 'python3.11 -m venv .venv && .venv/bin/pip install '
-                           '--quiet -e ".[lab,test]"'], cwd=dest, env=env, capture_output=True,
-                          text=True, timeout=900)
+                           '--quiet --no-compile -e ".[lab,test]"'], cwd=dest, env=env,
+                          capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, f"the README's pip route failed:\n{proc.stdout}\n{proc.stderr}"
     return dest, env
 

@@ -1,8 +1,10 @@
 """Fixtures for the browser tests (conventions in README.md beside this file).
 
-One throwaway JupyterLab server and one headless Debian Chromium serve the whole session; each
-widget notebook gets one Lab tab, opened and Run-All'ed once, shared by that notebook's tests
-(the copy served holds only its code cells tagged ``widget``: notebook_slice.py).
+One throwaway JupyterLab server and one headless Debian Chromium serve the whole session, and one
+Lab page in it (JupyterLab's front end loads once, about 5 s of CPU); each widget notebook opens
+in a tab of that page, Run-All'ed once, shared by that notebook's tests, and is closed with its
+kernel when they end (the copy served holds only its code cells tagged ``widget``:
+notebook_slice.py).
 Playwright is imported lazily so that collection works (and tests skip) without it.
 `voila_app` (for test_voila.py) serves one notebook with Voila, as `make app` does, per call.
 """
@@ -17,7 +19,6 @@ import subprocess
 import sys
 import types
 import urllib.error
-import urllib.parse
 import urllib.request
 from pathlib import Path
 
@@ -142,8 +143,28 @@ def lab_server(tmp_path_factory, browser_context):
         _stop(proc)
 
 
+@pytest.fixture(scope="session")
+def lab_page(browser_context, lab_server):
+    """One JupyterLab page for the session (?reset: no tabs restored from an earlier session),
+    ready when the app has restored its layout; each LabNotebook opens a tab in it."""
+    page = browser_context.new_page()
+    page.goto(f"{lab_server.url}/lab?reset")
+    page.wait_for_function("() => window.jupyterapp?.commands?.hasCommand('docmanager:open')",
+                           timeout=RUN_ALL_MS)
+    page.evaluate("() => window.jupyterapp.restored")
+    yield page
+    page.close()
+
+
 # JavaScript run in the page. `id` names the notebook panel this tab opened.
 _PANEL = "const panel = [...window.jupyterapp.shell.widgets('main')].find(w => w.id === id);"
+# Open a notebook (path relative to the server's root) in a new tab; resolves to its panel's id.
+_OPEN = """async (path) => {
+  const panel = await window.jupyterapp.commands.execute('docmanager:open', {path});
+  await panel.context.ready;
+  window.jupyterapp.shell.activateById(panel.id);
+  return panel.id;
+}"""
 _IDLE = _PANEL + """
   const kernel = panel?.sessionContext?.session?.kernel;
   if (!kernel || kernel.status !== 'idle') return false;
@@ -166,17 +187,16 @@ _RECORD_ERRORS = _PANEL + """
 class LabNotebook:
     """One notebook open in a Lab tab: the page object the tests talk to."""
 
-    def __init__(self, context, server, notebook):
+    def __init__(self, page, server, notebook):
         from playwright.sync_api import TimeoutError, expect
         self._expect, self._timeout_error = expect, TimeoutError
-        self.path, self.log = notebook, server.log
+        self.path, self.log, self.page = notebook, server.log, page
         self.metadata = json.loads(notebook.read_text(encoding="utf-8"))["metadata"]
-        self.page = context.new_page()
-        rel = urllib.parse.quote(f"{notebook.parent.name}/{notebook.name}")
-        self.page.goto(f"{server.url}/lab/tree/{rel}?reset")  # ?reset: no tabs restored from before
-        self.page.wait_for_function("() => window.jupyterapp?.shell.currentWidget?.sessionContext"
-                                    "?.session?.kernel?.status === 'idle'")
-        self.id = self.page.evaluate("() => window.jupyterapp.shell.currentWidget.id")
+        # Opened in the session's Lab page (lab_page), as File > Open would: a new tab, current.
+        self.id = page.evaluate(_OPEN, f"{notebook.parent.name}/{notebook.name}")
+        self._wait_for(f"(id) => {{ {_PANEL} return panel?.sessionContext?.session?.kernel"
+                       "?.status === 'idle' && window.jupyterapp.shell.currentWidget === panel; }",
+                       self.id, RUN_ALL_MS, f"{notebook.name}: no idle kernel")
         self.panel = self.page.locator(f'[id="{self.id}"]')
         self.js(_RECORD_ERRORS)
 
@@ -262,8 +282,9 @@ class LabNotebook:
         return path
 
     def close(self):
-        self.js(_PANEL + " return panel.sessionContext.shutdown();")  # stop this tab's kernel
-        self.page.close()
+        """Stop this tab's kernel and close the tab (dispose: no "save changes?" dialog); the
+        page stays for the next notebook."""
+        self.js(_PANEL + " return panel.sessionContext.shutdown().then(() => panel.dispose());")
 
 
 def _exact(text):
@@ -272,9 +293,9 @@ def _exact(text):
 
 @pytest.fixture(scope="module", params=widget_notebooks(),
                 ids=lambda p: f"{p.parent.name}/{p.stem}")
-def lab_notebook(request, browser_context, lab_server):
+def lab_notebook(request, lab_page, lab_server):
     """The notebook opened in Lab with all cells run; a final screenshot when its tests end."""
-    nb = LabNotebook(browser_context, lab_server, request.param)
+    nb = LabNotebook(lab_page, lab_server, request.param)
     try:
         nb.run_all()
         yield nb
