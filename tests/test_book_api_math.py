@@ -17,9 +17,6 @@ from cslqr_book.api import public_api  # noqa: E402
 # ASCII math a reader would have to decode: a norm's bars, sqrt(...), a comparison, a
 # subscript spelled _inf / _H2 / _L1, inside a literal or not.
 ASCII_MATH = re.compile(r"\|\||\bsqrt\(|\s<=\s|\s>=\s|_(?:inf|H2|Hinf|L1)\b|\bargmin\b")
-# Public names whose summary still has ASCII math, in modules other sessions own; remove a name
-# when its docstring is converted.
-NOT_YET = {"ConstrainedOptimum", "constrained_optimum"}
 
 
 def _summary(obj):
@@ -36,8 +33,6 @@ def _public():
 def test_summary_math_is_typeset(name, obj):
     summary = _summary(obj)
     outside = re.sub(r":math:`[^`]*`", "", summary)
-    if name in NOT_YET:
-        pytest.skip(f"{name}: not converted yet ({summary[:60]!r})")
     assert not ASCII_MATH.search(outside), f"{name}: ASCII math in the API summary {summary!r}"
     for formula in re.findall(r":math:`([^`]*)`", summary):
         assert formula.count("{") == formula.count("}"), f"{name}: unbalanced braces in {formula!r}"
@@ -47,5 +42,6 @@ def test_the_norms_and_programs_summaries_use_math():
     """The formulas of the top-level functions are typeset in their summaries."""
     import cslqr_lib as cl
     for obj in (cl.h2_norm, cl.l1_norm, cl.hinf_norm, cl.least_squares, cl.Uncertainty,
-                cl.ConstrainedLQR, cl.LinearSystem, cl.worst_case_values):
+                cl.ConstrainedLQR, cl.LinearSystem, cl.worst_case_values, cl.ConstrainedOptimum,
+                cl.constrained_optimum):
         assert ":math:`" in _summary(obj), obj.__name__

@@ -1,38 +1,45 @@
-"""The constrained infinite-horizon optimum ``J_star`` of Proposition 2.1, bracketed by two convex
-programs that meet as the horizon grows.
+r"""The constrained infinite-horizon optimum :math:`J_\star` of Proposition 2.1, bracketed by two
+convex programs that meet as the horizon grows.
 
-Proposition 2.1 minimises ``J = ||[Q^1/2 Phi_x; R^1/2 Phi_u]||_H2`` over *all* stable responses
-with ``Phi_x(1) = I``, ``Phi_x(t+1) = A Phi_x(t) + B Phi_u(t)`` and, for every ``k`` and row
-``j``, ``G(Phi; k)_j = F_j Phi(k+1) x0 + sigma_w ||F_j Phi[k:1]||_1 <= b_j``. The exact FIR
-problem (``Phi(L+1) = 0``) is an *inner* approximation: it needs the response to reach zero in
-``L`` steps, which on weakly controllable plants costs much more than the optimum, or is
-infeasible, at every ``L`` a notebook can afford. Here both ends are computed, on the first ``L``
-taps and their remainder ``V = Phi_x(L+1)`` (the tail of (3.4)):
+Proposition 2.1 minimises
+:math:`J = \left\lVert\begin{bmatrix}Q^{1/2}\mathbf\Phi_x\\ R^{1/2}\mathbf\Phi_u\end{bmatrix}\right\rVert_{\mathcal H_2}`
+over *all* stable responses with :math:`\Phi_x(1) = I`,
+:math:`\Phi_x(t+1) = A\Phi_x(t) + B\Phi_u(t)` and, for every :math:`k` and row :math:`j`,
+:math:`G(\mathbf\Phi; k)_j = F_j\Phi(k+1)x_0 + \sigma_w\lVert F_j\Phi[k:1]\rVert_1 \le b_j`. The
+exact FIR problem (:math:`\Phi(L+1) = 0`) is an *inner* approximation: it needs the response to
+reach zero in :math:`L` steps, which on weakly controllable plants costs much more than the
+optimum, or is infeasible, at every :math:`L` a notebook can afford. Here both ends are computed,
+on the first :math:`L` taps and their remainder :math:`V = \Phi_x(L+1)` (the tail of (3.4)):
 
-* **Lower bound** (a relaxation). Keep the rows of ``G`` with ``k < L`` (they involve taps
-  ``1..L`` only) and the limit ``sigma_w ||F_j Phi[L:1]||_1 <= b_j`` of the rows ``k -> inf``
-  (``Phi(k+1) x0 -> 0`` and the sums only grow), and charge the tail at least its unconstrained
-  cost ``tr(V' P V)`` (``P`` the stabilising solution of the DARE: every column of the tail is a
-  trajectory from a column of ``V``). Every response feasible for Proposition 2.1 gives a point of
-  this program with no larger cost, so its optimum ``J_lo(L) <= J_star``; it is nondecreasing in
-  ``L`` (Bellman: ``tr(V_L' P V_L) <=`` tap ``L+1``'s cost ``+ tr(V_{L+1}' P V_{L+1})``).
+* **Lower bound** (a relaxation). Keep the rows of :math:`G` with :math:`k < L` (they involve
+  taps :math:`1..L` only) and the limit :math:`\sigma_w\lVert F_j\Phi[L:1]\rVert_1 \le b_j` of the
+  rows :math:`k \to \infty` (:math:`\Phi(k+1)x_0 \to 0` and the sums only grow), and charge the
+  tail at least its unconstrained cost :math:`\operatorname{tr}(V^\top P V)` (:math:`P` the
+  stabilising solution of the DARE: every column of the tail is a trajectory from a column of
+  :math:`V`). Every response feasible for Proposition 2.1 gives a point of this program with no
+  larger cost, so its optimum :math:`J_{lo}(L) \le J_\star`; it is nondecreasing in :math:`L`
+  (Bellman: :math:`\operatorname{tr}(V_L^\top P V_L) \le` tap :math:`L+1`'s cost
+  :math:`+\operatorname{tr}(V_{L+1}^\top P V_{L+1})`).
 * **Upper bound** (a controller). The same program with the LQR tail made explicit:
-  ``Phi_x(L+1+s) = A_K^s V``, ``Phi_u(L+1+s) = K A_K^s V`` (``u = K x`` the LQR gain,
-  ``A_K = A + B K``), whose cost is exactly ``tr(V' P V)``; the rows ``k >= L`` then read
-  ``F_j C A_K^s V x0 + sigma_w (||F_j Phi[L:1]||_1 + sum_{r<s} ||F_j C A_K^r V||_1)`` (``C = I``
-  for states, ``K`` for inputs), which is at most
-  ``alpha_j ||V x0||_inf + sigma_w (||F_j Phi[L:1]||_1 + beta_j ||V||_inf)`` with
-  ``alpha_j = sup_s ||F_j C A_K^s||_1`` and ``beta_j = sum_s ||F_j C A_K^s||_1`` (using
-  ``||r' M||_1 <= ||r||_1 ||M||_inf``; both computed with a certified geometric tail). A feasible
-  point is a stable response of the plant that meets every constraint at every time, so its
-  cost ``J_hi(L) >= J_star``; it is re-derived in numpy from ``Phi_v = Phi_u - K Phi_x`` by the
-  stable recursion ``Phi_x(t+1) = A_K Phi_x(t) + B Phi_v(t)`` (an exact response whatever the
-  solver's accuracy, also for unstable ``A``) and every row is re-checked.
+  :math:`\Phi_x(L+1+s) = A_K^s V`, :math:`\Phi_u(L+1+s) = K A_K^s V` (:math:`u = Kx` the LQR gain,
+  :math:`A_K = A + BK`), whose cost is exactly :math:`\operatorname{tr}(V^\top P V)`; the rows
+  :math:`k \ge L` then read
+  :math:`F_j C A_K^s V x_0 + \sigma_w\big(\lVert F_j\Phi[L:1]\rVert_1 + \sum_{r<s}\lVert F_j C A_K^r V\rVert_1\big)`
+  (:math:`C = I` for states, :math:`K` for inputs), which is at most
+  :math:`\alpha_j\lVert V x_0\rVert_\infty + \sigma_w\big(\lVert F_j\Phi[L:1]\rVert_1 + \beta_j\lVert V\rVert_\infty\big)`
+  with :math:`\alpha_j = \sup_s\lVert F_j C A_K^s\rVert_1` and
+  :math:`\beta_j = \sum_s\lVert F_j C A_K^s\rVert_1` (using
+  :math:`\lVert r^\top M\rVert_1 \le \lVert r\rVert_1\lVert M\rVert_\infty`; both computed with a
+  certified geometric tail). A feasible point is a stable response of the plant that meets every
+  constraint at every time, so its cost :math:`J_{hi}(L) \ge J_\star`; it is re-derived in numpy
+  from :math:`\Phi_v = \Phi_u - K\Phi_x` by the stable recursion
+  :math:`\Phi_x(t+1) = A_K\Phi_x(t) + B\Phi_v(t)` (an exact response whatever the solver's
+  accuracy, also for unstable :math:`A`) and every row is re-checked.
 
-As ``L`` grows the optimum's remainder ``V`` vanishes and the two programs coincide, so
-``J_lo(L) <= J_star <= J_hi(L)`` closes; :func:`constrained_optimum` doubles ``L`` until the
-relative gap is below ``rtol``. The lower end is a solver's optimal value (interior-point accuracy
-about ``1e-8`` relative, far inside any ``rtol`` used here).
+As :math:`L` grows the optimum's remainder :math:`V` vanishes and the two programs coincide, so
+:math:`J_{lo}(L) \le J_\star \le J_{hi}(L)` closes; :func:`constrained_optimum` doubles :math:`L`
+until the relative gap is below ``rtol``. The lower end is a solver's optimal value
+(interior-point accuracy about :math:`10^{-8}` relative, far inside any ``rtol`` used here).
 """
 import math
 from dataclasses import dataclass, field
@@ -60,16 +67,16 @@ RTOL = 1e-3
 
 @dataclass
 class ConstrainedOptimum:
-    """A certified bracket ``lower <= J_star <= upper`` of the constrained optimum (module
-    docstring).
+    r"""A certified bracket :math:`J_{lo} \le J_\star \le J_{hi}` (``lower``, ``upper``) of the
+    constrained optimum of Proposition 2.1 (module docstring).
 
     Attributes
     ----------
     lower : float
-        ``J_lo(L)``, the relaxation's optimum (``<= J_star``).
+        :math:`J_{lo}(L)`, the relaxation's optimum (:math:`\le J_\star`).
     upper : float
-        ``J_hi(L)``, the cost of a response meeting every constraint at every time
-        (``>= J_star``); ``inf`` when none was found at this ``L``.
+        :math:`J_{hi}(L)`, the cost of a response meeting every constraint at every time
+        (:math:`\ge J_\star`); ``inf`` when none was found at this :math:`L`.
     L : int
         The horizon of the last bracket.
     history : list of (int, float, float)
@@ -78,7 +85,7 @@ class ConstrainedOptimum:
         First taps of the upper bound's response (``None`` without one).
     phi_u : numpy.ndarray, shape (L, d, n)
     V : numpy.ndarray, shape (n, n)
-        Its remainder ``Phi_x(L+1)``, continued by the LQR tail.
+        Its remainder :math:`V = \Phi_x(L+1)`, continued by the LQR tail.
     """
 
     lower: float
@@ -91,13 +98,14 @@ class ConstrainedOptimum:
 
     @property
     def gap(self):
-        """``upper / lower - 1`` (``inf`` without an upper bound)."""
+        r""":math:`J_{hi}/J_{lo} - 1` (``inf`` without an upper bound)."""
         return self.upper / self.lower - 1.0 if self.lower > 0 else math.inf
 
     @property
     def value(self):
-        """The certified lower end, the number to divide by: no controller that meets the
-        constraints costs less, and ``J_star`` is at most ``(1 + gap)`` times it."""
+        r"""The certified lower end :math:`J_{lo}`, the number to divide by: no controller that
+        meets the constraints costs less, and :math:`J_\star` is at most :math:`1 + \text{gap}`
+        times it."""
         return self.lower
 
 
@@ -262,8 +270,9 @@ def _program(prob, L):
 
 
 def constrained_optimum(prob, L=30, rtol=RTOL, L_max=480):
-    """Bracket ``J_star`` of Proposition 2.1 on ``prob.system`` from ``prob.x0`` (module
-    docstring): ``lower <= J_star <= upper``, doubling ``L`` until ``upper/lower - 1 <= rtol``.
+    r"""Bracket :math:`J_\star` of Proposition 2.1 on ``prob.system`` from ``prob.x0`` (module
+    docstring): :math:`J_{lo}(L) \le J_\star \le J_{hi}(L)`, doubling :math:`L` until
+    :math:`J_{hi}/J_{lo} - 1 \le` ``rtol``.
 
     Parameters
     ----------
