@@ -69,21 +69,12 @@ def test_at_most_two_panels_a_row_on_the_page(built):
 
 
 def test_text_at_page_size(built):
+    """Every visible text of the widget's figure at the page's sizes (plotting.axes.small_text:
+    titles and axis labels TEXT_PT, ticks, legends and the rest SMALL_PT)."""
+    from cslqr_lib.plotting.axes import LEGEND_PT, TEXT_PT as PAGE_TEXT_PT, small_text
+    assert (PAGE_TEXT_PT, LEGEND_PT) == (TEXT_PT, SMALL_PT)
     name, w = built
-    small = []
-    for ax in w.fig.axes:
-        for text, least in ([(ax.title, TEXT_PT), (ax.xaxis.label, TEXT_PT), (ax.yaxis.label, TEXT_PT)]
-                            + [(t, SMALL_PT) for t in ax.get_xticklabels() + ax.get_yticklabels()]):
-            if text.get_text() and text.get_fontsize() < least:
-                small.append(f"{text.get_text()[:30]!r} at {text.get_fontsize():g} pt")
-        legend = ax.get_legend()
-        for text in legend.get_texts() if legend else []:
-            if text.get_fontsize() < SMALL_PT:
-                small.append(f"legend {text.get_text()[:30]!r} at {text.get_fontsize():g} pt")
-    for overlay in getattr(w, "_overlays", []):
-        for text in getattr(overlay, "get_texts", lambda: [])():
-            if text.get_fontsize() < SMALL_PT:
-                small.append(f"legend {text.get_text()[:30]!r} at {text.get_fontsize():g} pt")
+    small = small_text(w.fig)
     assert not small, f"{name}: text below the page's size: {sorted(set(small))[:6]}"
 
 

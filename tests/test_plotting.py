@@ -112,6 +112,55 @@ def test_plot_small_ball_panels():
     assert len(axes) == 2 and "theta = 0.5" in axes[1].get_title()
 
 
+def _bounds_figures():
+    """Every plot of cslqr_lib.plotting.bounds (notebooks 04, 05, 07) on small stand-ins of its
+    inputs, drawn on its own new figure (the notebooks' default)."""
+    from types import SimpleNamespace as NS
+    from cslqr_lib.notebook.sample_complexity import small_ball_c1
+    from cslqr_lib.plotting import bounds
+    rng = np.random.default_rng(0)
+    bound = lambda v, ok: NS(terms={"formula": v}, applies=ok, value=v)   # noqa: E731
+    outcome = NS(subopt_lqr=0.05, feasible=True, thm_a5={"sound": bound(3.0, False)})
+    evs = [NS(eps=e, thm41=bound(40 * e, e < 0.01), thm41_zeta=bound(20 * e, e < 0.01),
+              subopt=lambda lqr=True, e=e: np.array([e, 2 * e]), outcomes=[outcome])
+           for e in (0.001, 0.005, 0.02)]
+    Ts = np.array([100, 300, 1000])
+    result = NS(Ts=Ts, sigma_eta=0.1, slope=lambda: -0.5,
+                quartiles=lambda: (0.8 / np.sqrt(Ts), 1 / np.sqrt(Ts), 1.2 / np.sqrt(Ts)))
+    cell = lambda w, a: NS(winner=w, switch=NS(additive_preferred=a))      # noqa: E731
+    grid = [[cell("sls", False), cell("additive", True)], [None, cell("tie", True)]]
+    x, u = rng.standard_normal((3, 11, 2)), rng.standard_normal((3, 10, 1))
+    return {
+        "suboptimality": bounds.plot_suboptimality({30: evs, 15: evs})[0],
+        "outcome bars": bounds.plot_outcome_bars(evs[0])[0],
+        "estimation": bounds.plot_estimation(result, bound=2 / np.sqrt(Ts))[0],
+        "ratio scaling": bounds.plot_ratio_scaling([0.5, 1, 2], {"a": [1, 2, 4], "b": [2, 3, 5]})[0],
+        "learning trajectories": bounds.plot_learning_trajectories(x, 8.0)[0],
+        "constraint use": bounds.plot_constraint_use(x, u, 8.0, 4.0, worst=(0.3, 0.2))[0],
+        "small ball": bounds.plot_small_ball([0, 1], [0.9, 1.0], 0.2, exact=[0.9, 1.0])[0],
+        "reduction map": bounds.plot_reduction_map(grid, [2.0, 8.0], [0.0, 0.8])[0],
+        "small ball panels": bounds.plot_small_ball_panels(
+            small_ball_c1(thetas=(0.1, 0.5, 0.9), n_samples=2000))[0],
+    }
+
+
+def test_bounds_plots_text_at_page_size():
+    """docs/book_conventions.md, "Readable on the page": titles and axis labels of at least
+    10 pt, every other text (ticks, legends, the reduction map's letters) of at least 9 pt, and
+    at most two panels a row on at most 9 in: the figures of notebooks 04, 05 and 07."""
+    from cslqr_lib.plotting.axes import LEGEND_PT, PAGE_WIDTH, small_text
+    for name, fig in _bounds_figures().items():
+        assert not small_text(fig), f"plot {name}: text below the page's size: {small_text(fig)[:4]}"
+        assert fig.get_size_inches()[0] <= PAGE_WIDTH + 1e-9, f"plot {name}: {fig.get_size_inches()} in"
+        rows = {}
+        for ax in fig.axes:
+            rows.setdefault(round(ax.get_position().y1, 3), []).append(ax)
+        assert max(map(len, rows.values())) <= 2, f"plot {name}: {[len(r) for r in rows.values()]} panels a row"
+    fig, ax = plt.subplots()
+    ax.legend(handles=ax.plot([0, 1], label="x"), fontsize=LEGEND_PT - 1)
+    assert small_text(fig) == [f"'x' at {LEGEND_PT - 1:g} pt (at least {LEGEND_PT})"]  # the check can fail
+
+
 # ----------------------------------------------------------------------------- live artists
 def test_live_band_and_lines_move_in_place():
     from cslqr_lib.plotting.live import LiveBand, LiveLines

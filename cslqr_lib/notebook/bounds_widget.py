@@ -15,7 +15,7 @@ import math
 
 from ..model import section6
 from ..plotting.bounds import plot_suboptimality
-from ..plotting.axes import LEGEND_PT, TEXT_PT, fixed_grid
+from ..plotting.axes import TEXT_PT, fixed_grid
 from ..plotting.live import LiveBars, make_opaque
 from ..theory.suboptimality import Experiment
 from .widgets import LiveFigure, slider
@@ -121,10 +121,7 @@ class SuboptimalityWidget(LiveFigure):
             The widget's figure.
         """
         ax1, ax2 = self.axes = fixed_grid(fig, 2, bottom=0.75, top=0.6)
-        plot_suboptimality(self.sweeps, ax=ax1)
-        ax1.title.set_fontsize(TEXT_PT)                 # the page's sizes (plotting.axes)
-        for text in ax1.get_legend().get_texts():
-            text.set_fontsize(LEGEND_PT)
+        plot_suboptimality(self.sweeps, ax=ax1)         # at the page's sizes (plotting.axes)
         s = self.sliders["eps"]
         swept = [ev.eps for evs in self.sweeps.values() for ev in evs]
         ax1.set_xlim(min(swept + [s.min]) / 1.5, max(swept + [s.max]) * 1.5)   # every eps on the slider

@@ -34,6 +34,36 @@ TEXT_PT = 10
 LEGEND_PT = 9
 
 
+def small_text(fig):
+    """The texts of ``fig`` below the book's sizes: titles, axis labels and the figure's title
+    under ``TEXT_PT``, any other text (tick labels, legends, annotations) under ``LEGEND_PT``.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        Drawn or not (tick labels are read after a draw; an undrawn figure is drawn here).
+
+    Returns
+    -------
+    list of str
+        ``"'text' at 7 pt (at least 9)"`` for each offending visible, non-empty text.
+    """
+    fig.canvas.draw()
+    large = {id(fig._suptitle)} if getattr(fig, "_suptitle", None) is not None else set()
+    for ax in fig.axes:
+        large |= {id(ax.title), id(ax._left_title), id(ax._right_title), id(ax.xaxis.label),
+                  id(ax.yaxis.label)}
+    seen, small = set(), []
+    for text in fig.findobj(lambda a: hasattr(a, "get_fontsize") and hasattr(a, "get_text")):
+        if id(text) in seen or not text.get_visible() or not text.get_text().strip():
+            continue
+        seen.add(id(text))
+        least = TEXT_PT if id(text) in large else LEGEND_PT
+        if text.get_fontsize() < least:
+            small.append(f"{text.get_text()[:30]!r} at {text.get_fontsize():g} pt (at least {least})")
+    return small
+
+
 def _cells(count):
     """(rows, cols, [(row, col or None)]) of the book's layout: two panels a row, an odd last
     panel alone in the last row (col None)."""

@@ -8,7 +8,7 @@ import math
 
 import matplotlib.pyplot as plt
 import numpy as np
-from .axes import figure_axes
+from .axes import LEGEND_PT, TEXT_PT, figure_axes, panel_grid
 
 
 def _applies_line(ax, x, y, applies, **kw):
@@ -59,8 +59,8 @@ def plot_suboptimality(sweeps, ax=None, lqr=True):
                     ms=4, capsize=2, label=f"actual, L = {L}")
     ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon$ (all four budgets)",
            ylabel="relative suboptimality")
-    ax.legend(fontsize=7)
-    ax.set_title("solid: hypotheses hold; dotted: formula only", fontsize=8)
+    ax.legend(fontsize=LEGEND_PT)
+    ax.set_title("solid: hypotheses hold; dotted: formula only", fontsize=TEXT_PT)
     return fig, ax
 
 
@@ -103,7 +103,7 @@ def plot_outcome_bars(evaluation, ax=None):
         if not good:
             bar.set_hatch("//")
             bar.set_alpha(0.45)
-    ax.set_xticks(range(len(vals)), names, rotation=30, ha="right", fontsize=7)
+    ax.set_xticks(range(len(vals)), names, rotation=30, ha="right", fontsize=LEGEND_PT)
     ax.set(yscale="log", ylabel="relative suboptimality")
     return fig, ax
 
@@ -141,7 +141,7 @@ def plot_estimation(result, ax=None, bound=None, label=None, color="C0"):
         ax.plot(Ts, bound, "-", color="C3", lw=1, label="Thm 5.1 (constant 1)")
     ax.set(xscale="log", yscale="log", xlabel="T",
            ylabel=r"$\max(\|\hat A - A_\star\|_2, \|\hat B - B_\star\|_2)$")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=LEGEND_PT)
     return fig, ax
 
 
@@ -176,7 +176,7 @@ def plot_ratio_scaling(ratios, medians, ax=None, labels=None):
     ax.plot(ratios, ref[k] * ratios / ratios[k], "k--", lw=0.8, label=r"$\propto \sigma_w/\sigma_\eta$")
     ax.axvline(1.0, color="0.6", lw=0.8)
     ax.set(xscale="log", yscale="log", xlabel=r"$\sigma_w / \sigma_\eta$", ylabel="median error")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=LEGEND_PT)
     return fig, ax
 
 
@@ -205,7 +205,7 @@ def plot_learning_trajectories(x, r_x, ax=None, max_lines=30):
     ax.plot([-r_x, r_x, r_x, -r_x, -r_x], [-r_x, -r_x, r_x, r_x, -r_x], "k-", lw=1.2,
             label="state constraint")
     ax.set(xlabel="position", ylabel="velocity", aspect="equal")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=LEGEND_PT, loc="upper right")
     return fig, ax
 
 
@@ -246,7 +246,7 @@ def plot_constraint_use(x, u, r_x, r_u, ax=None, worst=None, max_lines=20):
         ax.axhline(worst[1], color="C1", ls="--", lw=1, label="worst case, input")
     ax.axhline(1.0, color="k", lw=1.2, label="constraint")
     ax.set(xlabel="k", ylabel="fraction of the constraint", ylim=(0, 1.1))
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=LEGEND_PT, loc="upper right")
     return fig, ax
 
 
@@ -279,7 +279,7 @@ def plot_small_ball(a, probabilities, bound, ax=None, exact=None, label="Monte C
         ax.plot(a, exact, "-", lw=1, label="exact (uniform)")
     ax.axhline(bound, color="C3", lw=1.2, label="Prop. C.1 bound")
     ax.set(xlabel="shift a", ylabel="probability", ylim=(0, 1.05))
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=LEGEND_PT)
     return fig, ax
 
 
@@ -335,7 +335,7 @@ def plot_reduction_map(grid, r_x_values, x0_norms, ax=None):
             cls = classify(c)
             ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color=_MAP_COLORS[cls]))
             ax.text(j, i, "A" if c.switch.additive_preferred else "S", ha="center", va="center",
-                    fontsize=7, color="k")
+                    fontsize=TEXT_PT, color="k")
     for cls in MAP_CLASSES:
         ax.add_patch(plt.Rectangle((0, 0), 0, 0, color=_MAP_COLORS[cls],
                                    label={"neither": "neither feasible", "sls": "SLS only / cheaper",
@@ -351,27 +351,29 @@ def plot_reduction_map(grid, r_x_values, x0_norms, ax=None):
     ax.set_xticks(range(nx), [f"{r:g}" for r in r_x_values])
     ax.set_yticks(range(ny), [f"{v:g}" for v in x0_norms])
     ax.set(xlabel=r"state box radius $r_x$", ylabel=r"$\|x_0\|_\infty$")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
+    ax.legend(fontsize=LEGEND_PT, loc="upper left", bbox_to_anchor=(1.01, 1))
     return fig, ax
 
 
-def plot_small_ball_panels(c1, figsize=(11, 3)):
+def plot_small_ball_panels(c1, row_height=3.2):
     """One panel per ``theta`` of a :class:`cslqr_lib.notebook.sample_complexity.SmallBallC1`:
-    Monte Carlo and exact probabilities against the shift with Proposition C.1's bound.
+    Monte Carlo and exact probabilities against the shift with Proposition C.1's bound, in the
+    book's layout (:func:`cslqr_lib.plotting.axes.panel_grid`: two panels a row, an odd last one
+    across the last row; the same probability axis, 0 to 1.05, on every panel).
 
     Parameters
     ----------
     c1 : SmallBallC1
         From :func:`cslqr_lib.notebook.sample_complexity.small_ball_c1`.
-    figsize : tuple of float
-        Figure size in inches.
+    row_height : float
+        Height of one row of panels (inches).
 
     Returns
     -------
-    (Figure, array of Axes)
+    (Figure, list of Axes)
     """
-    fig, axes = plt.subplots(1, len(c1.panels), figsize=figsize, sharey=True, squeeze=False)
-    for ax, (theta, (bound, mc, exact)) in zip(axes[0], c1.panels.items()):
+    fig, axes = panel_grid(len(c1.panels), row_height=row_height)
+    for ax, (theta, (bound, mc, exact)) in zip(axes, c1.panels.items()):
         plot_small_ball(c1.shifts, mc, bound, ax=ax, exact=exact)
-        ax.set_title(f"theta = {theta:g}: bound {bound:.3f}, min exact {exact.min():.3f}", fontsize=8)
-    return fig, axes[0]
+        ax.set_title(f"theta = {theta:g}: bound {bound:.3f}, min exact {exact.min():.3f}", fontsize=TEXT_PT)
+    return fig, axes
