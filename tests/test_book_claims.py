@@ -14,6 +14,13 @@ for the notebooks that build executed); without outputs the tests skip. Wall-clo
 not the text; docs/book_conventions.md asks prose to give no timing the cells do not print); a
 timing claim is checked only as an order of magnitude between two things the same cell timed
 on the same machine (notebook 10: a state-space step against an IPOPT solve, about 200x apart).
+
+**Both scales.** A claim is checked on a copy executed at either scale unless its prose speaks of
+one scale only (``scale="fast"`` or ``"paper"``: notebook 08's "In fast mode ..." and "At paper
+scale ..." paragraphs); such a claim is checked only on a copy of its scale, which ``SCALES``
+reads from the copy's own output (a copy whose scale cannot be read fails). Every fast-mode claim
+has a paper-scale half on the same cell (``test_every_fast_claim_has_a_paper_half``), so a
+paper-scale build checks what the prose says of it.
 """
 import json
 import os
@@ -44,9 +51,25 @@ class Claim:
     holds: Callable     # condition on the floats read
     what: str           # the claim, for the failure message
     doc: str = ""       # the page making the claim, when it is not the notebook (repo path)
+    scale: str = "both"  # "fast" / "paper": the prose speaks of that scale only (SCALES)
+    rows: bool = False  # holds gets the list of every match's values (tables, one row a match)
+
+
+# How each notebook with a claim of one scale tells its scale: (cell, regex with one group,
+# {value: scale}); the value read from the executed copy's output.
+SCALES = {
+    "08_safe_learning_loop": ("57b52f97", r"of (\d+) true systems", {"20": "fast", "100": "paper"}),
+}
 
 
 F = r"([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
+
+
+def _floats(text):
+    """The numbers of a printed numpy array's body (``0.4   0.4   0.063``)."""
+    return [float(v) for v in text.split()]
+
+
 CLAIMS = [
     Claim("quickstart", "check the constraints", "aee88393",
           rf"largest \|x_1\| = {F}, \|x_2\| = {F} \(box 8\); largest \|u\| = {F}",
@@ -109,24 +132,54 @@ CLAIMS = [
           rf"worst shares {F} and {F}", lambda ce, rob: 1.0 < ce < 1.02 and rob < 0.95,
           "the CE violation is about 1 %, the robust design keeps a margin"),
     Claim("08_safe_learning_loop", "(the cell prints it: not more than 5 points below the stated\n$95\\%$, on 807 trials)",
-          "aa03fdeb", r"T = 100: coverage [\d.]+ \((\d+)/(\d+)\) at stated 0.95: passed",
-          lambda k, n: n == 807, "the coverage check passes on 807 trials"),
+          "aa03fdeb", r"^T = (\d+): coverage [\d.]+ \((\d+)/(\d+)\) at stated 0.95: (passed)",
+          lambda rows: set(rows) == {(100, rows[0][1], 807, "passed")}, "fast mode: the check at T = 100 passes on 807 trials",
+          scale="fast", rows=True),
+    Claim("08_safe_learning_loop", "($T=100$; at paper scale also $300$)",
+          "aa03fdeb", r"^T = (\d+): coverage [\d.]+ \((\d+)/(\d+)\) at stated 0.95: (passed)",
+          lambda rows: {(T, n, ok) for T, _, n, ok in rows} == {(100, 807, "passed"), (300, 807, "passed")},
+          "paper scale: the checks at T = 100 and 300 pass on 807 trials each", scale="paper", rows=True),
     Claim("08_safe_learning_loop", "shrinks at Theorem 5.1's\n$T^{-1/2}$ rate", "aa03fdeb",
           rf"median bound slope {F}", lambda s: -0.6 <= s <= -0.4, "the bound shrinks like T^-1/2"),
     Claim("08_safe_learning_loop", "only after a few thousand\ntransitions, the one on $A$", "aa03fdeb",
           r"'eps_B_2': (\d+), 'eps_A_inf': (\d+), 'eps_B_inf': (\d+)",
           lambda b2, a_inf, b_inf: 1000 <= b_inf <= 5000 and 5000 <= a_inf <= 20000,
           "B reaches the prior after a few thousand transitions, A after about ten thousand"),
-    Claim("08_safe_learning_loop", "the budget on\n$A$ stays at the prior and only the final design uses a smaller budget on $B$",
-          "70f780dd", rf"^ final\s+(\d+)\s+{F}\s+{F}",
-          lambda data, a, b: b < 0.03 and (data > 4500 or abs(a - 0.03) < 5e-5),
-          "fast mode: A at the prior, B smaller only at the final design"),
+    # the double integrator's loop, one row of one.table() a match: (data, eps_A_inf, eps_B_inf, action)
+    Claim("08_safe_learning_loop", "so the table says \"kept the previous controller\" for the middle episodes, the budget on\n$A$ stays at the prior and only the final design uses a smaller budget on $B$",
+          "70f780dd", rf"^\s*(?:\d+|final)\s+(\d+)\s+{F}\s+{F}\s.*?(designed|kept)",
+          lambda rows: (len(rows) == 5 and rows[-1][0] == 4500 and all(abs(a - 0.03) < 5e-5 for _, a, _, _ in rows)
+                        and all(abs(b - 0.03) < 5e-5 for _, _, b, _ in rows[:-1]) and rows[-1][2] < 0.03
+                        and all(act == "kept" for *_, act in rows[1:-1])),
+          "fast mode: the middle episodes kept, A at the prior, B smaller only at the final design",
+          scale="fast", rows=True),
+    Claim("08_safe_learning_loop", "the budget on $B$ drops below\n  the prior after a few thousand transitions, the one on $A$ only in the last episodes",
+          "70f780dd", rf"^\s*(?:\d+|final)\s+(\d+)\s+{F}\s+{F}\s.*?(designed|kept)",
+          lambda rows: (len(rows) == 6 and rows[-1][0] == 15500
+                        and 1000 <= next((d for d, _, b, _ in rows if b < 0.03 - 5e-5), 0) <= 7500
+                        and next((i for i, (_, a, _, _) in enumerate(rows) if a < 0.03 - 5e-5), -1) >= 4),
+          "paper scale: B below the prior after a few thousand transitions, A only in the last episodes",
+          scale="paper", rows=True),
     Claim("08_safe_learning_loop", "the cell above prints the\n  smallest margin", "3fe50a6d",
           rf"smallest exact worst-case margin over all trials and designs: {F}", lambda m: m > 0.5,
           "the exact worst-case margin stays far above zero"),
-    Claim("08_safe_learning_loop", "(0.80 for\n  the four episodes of fast mode, 0.75 for the five at paper scale)", "1c4db2ce",
+    Claim("08_safe_learning_loop", "(the learning\n  controllers use about a fifth of the boxes in the worst case", "3fe50a6d",
+          rf"smallest exact worst-case margin over all trials and designs: {F}", lambda m: 0.7 <= m <= 0.9,
+          "paper scale: the worst case uses about a fifth of the boxes", scale="paper"),
+    Claim("08_safe_learning_loop", "final unexcited controller's actual suboptimality is a small fraction of the\n  first episode's",
+          "3fe50a6d", r"median actual suboptimality per design: \[([^\]]*)\]",
+          lambda sub: _floats(sub)[-1] < 0.25 * _floats(sub)[0],
+          "paper scale: the final design's suboptimality is a small fraction of the first's", scale="paper"),
+    Claim("08_safe_learning_loop", "$J$, which stays 6-7 % above $J_\\star$ (the FIR length $L=15$ and robustness; both modes print it)",
+          "3fe50a6d", r"median controller-only suboptimality: \[([^\]]*)\]",
+          lambda own: all(0.055 <= v <= 0.075 for v in _floats(own)),
+          "the controller's own cost stays 6-7 % above J* in both modes"),
+    Claim("08_safe_learning_loop", "(0.80 for\n  the four episodes of fast mode", "1c4db2ce",
           rf"offered: (\d+) at confidence 0.95[\s\S]*hold\) >= about {F}",
-          lambda e, p: (e, p) in ((4, 0.80), (5, 0.75)), "the union bound 0.80 (fast) or 0.75 (paper)"),
+          lambda e, p: (e, p) == (4, 0.80), "fast mode: the union bound 0.80 for four episodes", scale="fast"),
+    Claim("08_safe_learning_loop", "0.75 for the five at paper scale)", "1c4db2ce",
+          rf"offered: (\d+) at confidence 0.95[\s\S]*hold\) >= about {F}",
+          lambda e, p: (e, p) == (5, 0.75), "paper scale: the union bound 0.75 for five episodes", scale="paper"),
     Claim("08_safe_learning_loop", "the final controller pays about $1.2\\,J_\\star$", "96618e92",
           rf"^ final\s+\d+(?:\s+{F}){{6}}",
           lambda sub: 0.1 < sub < 0.3, "the 3-state plant's final design pays about 1.2 J*"),
@@ -143,16 +196,17 @@ CLAIMS = [
     # notebook 10: what its tables print in both modes ((?:\s+F){6}: a repeated group keeps its
     # last capture, here the 6th column, the online median)
     Claim("10_against_robust_mpc", "In both modes the SLS row's two\n*unsafe* columns are 0", "dfaca5d1",
-          rf"^SLS \(3\.6\)\s+{F}\s+{F}\s+{F}", lambda acc, uni, greedy: uni == 0 and greedy == 0,
-          "Theorem 3.1: the SLS controller is never unsafe"),
+          rf"^SLS \(3\.6\)\s+{F}\s+{F}\s+{F}", lambda rows: all(uni == 0 == greedy for _, uni, greedy in rows),
+          "Theorem 3.1: the SLS controller is never unsafe, on any plant's table", rows=True),
     Claim("10_against_robust_mpc", "faster than every MPC's by more than an order of magnitude", "dfaca5d1",
           rf"^SLS \(3\.6\)(?:\s+{F}){{6}}[\s\S]*?^certainty-equivalent MPC(?:\s+{F}){{6}}"
           rf"[\s\S]*?^multi-stage MPC \(\d+ scenarios\)(?:\s+{F}){{6}}[\s\S]*?^tube MPC \(folded\)(?:\s+{F}){{6}}",
-          lambda sls, ce, ms, tube: all(10 * sls < t for t in (ce, ms, tube)),
-          "the SLS online step is more than ten times faster than every MPC's"),
+          lambda rows: all(10 * sls < t for sls, *mpcs in rows for t in mpcs),
+          "the SLS online step is more than ten times faster than every MPC's, on every plant", rows=True),
     Claim("10_against_robust_mpc", "no method left the constraints on any sampled\nboundary system", "d7a39c4d",
-          r"left the constraints or stopped on sampled true systems: none of the methods",
-          lambda: True, "no method left the constraints on the sampled systems"),
+          r"^\w+ at eps = (?:[^\n]*?(left the constraints or stopped on sampled true systems: none of the methods)|[^\n]*)",
+          lambda rows: all(found for found, in rows), "no method left the constraints on any plant's sampled systems",
+          rows=True),
     # claims of the reference pages about what notebook 06 prints
     Claim("06_double_integrator_figures", "$M_\\zeta$ is 0 up to $\\varepsilon$ of about 0.033 and infinite "
           "beyond (the paper: between 0.03 and 0.05); with the sound bound the transition moves to "
@@ -210,9 +264,32 @@ def _printed(cell):
     return "".join(parts)
 
 
-@pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.stem[:2]}-{c.cell}-{c.what[:30]}")
+def _value(text):
+    """A group as read: a float where it is a number, else the string (or None)."""
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return text
+
+
+def scale_of(stem, nb):
+    """``"fast"`` or ``"paper"``: the scale ``nb`` was executed at, read from its output
+    (``SCALES``); fails when the output says neither."""
+    assert stem in SCALES, f"{stem}: a claim of one scale needs an entry in SCALES"
+    cell_id, pattern, scales = SCALES[stem]
+    cell = next((c for c in nb["cells"] if c.get("id") == cell_id), None)
+    assert cell is not None, f"{stem}: no cell {cell_id} (SCALES)"
+    m = re.search(pattern, _printed(cell), re.M)
+    assert m and m[1] in scales, \
+        f"{stem} cell {cell_id}: cannot tell the scale, {pattern!r} reads {m and m[1]!r} (SCALES: {scales})"
+    return scales[m[1]]
+
+
+@pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.stem[:2]}-{c.cell}-{c.scale[0]}-{c.what[:30]}")
 def test_prose_agrees_with_the_output(claim):
     nb = _notebook(claim.stem)
+    if claim.scale != "both" and scale_of(claim.stem, nb) != claim.scale:
+        pytest.skip(f"a {claim.scale}-scale claim; {claim.stem} was executed at the other scale")
     if claim.doc:
         prose = (REPO / claim.doc).read_text(encoding="utf-8")
     else:
@@ -224,8 +301,25 @@ def test_prose_agrees_with_the_output(claim):
     text = _printed(cell)
     m = re.search(claim.pattern, text, re.M)
     assert m, f"{claim.stem} cell {claim.cell}: output {text[:300]!r} does not match {claim.pattern!r}"
-    ok = _special(claim, m[1]) if claim.holds is None else claim.holds(*map(float, m.groups()))
-    assert ok, f"{claim.stem}: the prose says {claim.what}, the output says {m[0]!r}"
+    if claim.rows:
+        found = list(re.finditer(claim.pattern, text, re.M))
+        ok, said = claim.holds([tuple(map(_value, r.groups())) for r in found]), [r[0] for r in found]
+    else:
+        ok = _special(claim, m[1]) if claim.holds is None else claim.holds(*map(_value, m.groups()))
+        said = m[0]
+    assert ok, f"{claim.stem}: the prose says {claim.what}, the output says {said!r}"
+
+
+def test_every_fast_claim_has_a_paper_half():
+    """A claim of fast mode only has a paper-scale claim on the same cell (what the prose says the
+    paper-scale run prints), and a notebook with claims of one scale can tell its scale."""
+    for claim in CLAIMS:
+        assert claim.scale in ("both", "fast", "paper"), f"{claim.what}: scale {claim.scale!r}"
+        if claim.scale != "both":
+            assert claim.stem in SCALES, f"{claim.stem}: its {claim.scale}-scale claims need SCALES"
+        if claim.scale == "fast":
+            assert any(c.scale == "paper" and (c.stem, c.cell) == (claim.stem, claim.cell) for c in CLAIMS), \
+                f"{claim.stem} cell {claim.cell}: the fast-mode claim {claim.what!r} has no paper-scale half"
 
 
 BOOK_STEMS = ["quickstart", "00_overview", "01_sls_parametrisation",
