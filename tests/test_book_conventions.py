@@ -75,6 +75,9 @@ def test_every_figure_has_a_caption_and_alt_text(stem):
         assert "Look at" in caption, f"{stem} cell {c['id']}: the caption does not say what to look at"
         assert len(alt) >= 60 and alt != caption and "<Figure" not in alt, \
             f"{stem} cell {c['id']}: no real alt text"
+        for kind, text in (("caption", caption), ("alt text", alt)):   # true at both scales
+            assert "fast mode" not in text or "paper scale" in text, \
+                f"{stem} cell {c['id']}: the {kind} says what fast mode draws but not paper scale"
 
 
 @pytest.mark.parametrize("stem", BOOK)
