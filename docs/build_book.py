@@ -8,11 +8,15 @@ docs/index.md, the reader's landing page; README.md (the developer's page), ``RE
 ``CSLQR_FAST=1``; each scale has its own doctrees (``<out>.doctrees-<scale>/``) and its own
 jupyter-cache (``_build/.jupyter_cache-<scale>-<key>/``, keyed by the library's sources and the
 pins), so a rebuild with nothing changed executes nothing, and a change of library re-executes.
+``--executed DIR`` renders notebooks executed elsewhere (nbmake under ``make test``, or a
+paper-scale run) without running anything: their outputs, grafted onto the current prose,
+captions and alt texts of ``notebooks/`` (the code cells must be the same).
 
 Exit status: Sphinx's (0 when the build is warning-free). Prints the elapsed time and the page
 to open.
 """
 import argparse
+import json
 import os
 import shutil
 import subprocess
@@ -58,13 +62,48 @@ def _wanted(executed=None):
     return files
 
 
+def graft(ours, theirs):
+    """The text of the repository's notebook ``ours`` (its Markdown, captions, alt texts, tags)
+    with the outputs of its executed copy ``theirs`` (the same code cells, ``check_executed``):
+    each code cell's outputs and execution count, and the notebook's widget state (the stills).
+    So an execution made before a change of prose (a paper-scale run takes an hour) is rendered
+    with the current prose.
+
+    Parameters
+    ----------
+    ours, theirs : pathlib.Path
+        The notebook in ``notebooks/`` and its executed copy.
+
+    Returns
+    -------
+    str
+        The grafted notebook (nbformat JSON, as the repository writes it).
+    """
+    mine, run = (json.loads(p.read_text(encoding="utf-8")) for p in (ours, theirs))
+    executed = [c for c in run["cells"] if c["cell_type"] == "code"]
+    for cell, done in zip((c for c in mine["cells"] if c["cell_type"] == "code"), executed):
+        cell["outputs"], cell["execution_count"] = done.get("outputs", []), done.get("execution_count")
+    if "widgets" in run.get("metadata", {}):
+        mine["metadata"]["widgets"] = run["metadata"]["widgets"]
+    return json.dumps(mine, indent=1, ensure_ascii=False) + "\n"
+
+
 def stage(src, executed=None):
     """Copy the book's sources into ``src`` (copies, not links: MyST resolves links on real
     paths). Only files whose size or time changed are copied, with their times, so Sphinx
-    re-reads only what changed; staged files whose source is gone are removed."""
+    re-reads only what changed; staged files whose source is gone are removed. With
+    ``executed``, a notebook is staged as :func:`graft` of ``notebooks/`` and its executed copy
+    (written only when its text changed)."""
     wanted = _wanted(executed)
     for rel, real in wanted.items():
         dst = src / rel
+        if executed and rel.parts[0] == "notebooks" and rel.suffix == ".ipynb" \
+                and (REPO / rel).is_file():
+            text = graft(REPO / rel, real)
+            if not (dst.is_file() and dst.read_text(encoding="utf-8") == text):
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                dst.write_text(text, encoding="utf-8")
+            continue
         st = real.stat()
         if dst.is_file() and (dst.stat().st_size, dst.stat().st_mtime_ns) == (st.st_size,
                                                                              st.st_mtime_ns):
@@ -91,8 +130,6 @@ def prune_caches(keep):
 def check_executed(folder):
     """``folder`` if it holds every notebook of ``notebooks/``, executed, with the same code cells
     (so a stale or partial copy cannot stand in for the notebooks); otherwise exit with why."""
-    import json
-
     for nb in sorted((REPO / "notebooks").glob("*.ipynb")):
         copy = folder / nb.name
         if not copy.is_file():
@@ -132,7 +169,8 @@ def main(argv=None):
                         help="only warnings and the result (Sphinx -q)")
     parser.add_argument("--executed", type=Path, default=None,
                         help="a folder of the notebooks already executed (e.g. by nbmake "
-                             "--overwrite, as make test does): rendered as they are, not run again")
+                             "--overwrite, as make test does): their outputs are rendered with "
+                             "the prose of notebooks/, nothing is run again")
     args = parser.parse_args(argv)
     out = args.out.resolve()
     src = out.parent / f"{out.name}_src"
