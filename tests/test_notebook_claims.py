@@ -166,12 +166,11 @@ def test_02_theorem_3_1_on_sampled_systems(robust_design):
     assert cmp.printed < cmp.realised <= cmp.sound                    # erratum 1 on this response
 
 
-def test_02_feasibility_limits(prob):
-    curves = tc.feasibility_curves(prob, 15, [0.05], seed=0, tol=1e-3)
-    assert curves.limits["L1 sound"] < curves.limits["L1 printed"]
-    assert curves.allowed_printed < 0.1 and curves.allowed_sound < 0.09
-    assert 0.075 < curves.allowed_sound < 0.085                        # "past eps of about 0.08"
-    assert "infeasible beyond" in curves.summary()
+# Notebook 02's feasibility limits ("past eps of about 0.08", the sound L1 family failing before
+# the printed one, eps = 0.1 and the widget's 0.09 infeasible) are asserted by the notebook's own
+# check cell a9b289e8 on the limits its cell 5541c4e5 computes (same tolerance in fast mode,
+# run by nbmake in make test; 9 CPU-s here computed them a second time), and the printed limit
+# against the prose by tests/test_book_claims.py (claim 5541c4e5).
 
 
 def test_02_printed_bound_controller(prob):
