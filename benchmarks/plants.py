@@ -17,6 +17,8 @@ the certifiable eps (:class:`cslqr_lib.Scaling`).
     .venv/bin/python benchmarks/plants.py --part scaling --plants double_integrator,cart_pole
     .venv/bin/python benchmarks/plants.py --part done-when     # 0.95 eps certified, 1.05 eps not
     .venv/bin/python benchmarks/plants.py --part optimum       # J* under every design's cost
+    .venv/bin/python benchmarks/plants.py --part probes --plants double_integrator,graph_laplacian
+                                                    # feasibility probes against full syntheses
 
 Prints markdown tables (copied by hand into benchmarks/README.md).
 """
@@ -25,6 +27,7 @@ import time
 import warnings
 
 import cslqr_lib as cl
+import cslqr_lib.sls.solver as sls_solver
 from cslqr_lib.model import plants
 from cslqr_lib.notebook import own_plant
 
@@ -37,26 +40,89 @@ MAP_SIGMA = (0.02, 0.05, 0.1, 0.2)
 MAP_X0 = (0.0, 1.0, 2.0, 4.0)
 
 
+def _progress(name):
+    """A ``progress`` callback printing each probe as it ends, with the CPU seconds so far."""
+    cpu = time.process_time()
+
+    def show(entry):
+        eps, outcome, seconds = entry
+        print(f"  {name}: {outcome} at eps = {eps:.4g}, {seconds:.1f} s wall "
+              f"(cpu so far {time.process_time() - cpu:.0f} s)", flush=True)
+    return show
+
+
+def _row(name, L, **kw):
+    """One line of the table, printed with its CPU seconds, the probes and the final synthesis."""
+    cpu = time.process_time()
+    line = own_plant.row(name, L, progress=_progress(name), **kw)
+    r = line.result
+    print(line.markdown() + f" cpu {time.process_time() - cpu:.0f} s; final synthesize "
+          f"{r.optimise_seconds:.0f} s", flush=True)
+    return line
+
+
 def table(names, L):
     print(own_plant.HEADER, flush=True)
     for name in names:
-        print(own_plant.row(name, L).markdown(), flush=True)
+        _row(name, L)
 
 
 def quadrotor():
     print(own_plant.HEADER, flush=True)
-    line = own_plant.row("quadrotor", L_QUAD, rtol=0.1, max_probes=10)
-    r = line.result
-    print(line.markdown(), flush=True)
+    r = _row("quadrotor", L_QUAD, rtol=0.1, max_probes=10).result
     print("probes: " + ", ".join(f"{e:.3g} {o} {s:.0f}s" for e, o, s in r.probes), flush=True)
     if r.design is not None:
         prob = plants.quadrotor().problem()
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         res = cl.synthesize(prob, L_QUAD, uncertainty=cl.Uncertainty.uniform(r.eps))
         print(f"quadrotor synthesised at eps = {r.eps:.4g}, L = {L_QUAD}: "
-              f"{time.perf_counter() - start:.1f} s, tau = {res.tau:.4g}, gamma = "
-              f"{res.gamma:.4g}, bound J/(1-gamma) = {res.bound:.5g}, {res.n_solves} solves",
-              flush=True)
+              f"{time.perf_counter() - start:.1f} s wall, {time.process_time() - cpu:.1f} s cpu, "
+              f"tau = {res.tau:.4g}, gamma = {res.gamma:.4g}, bound J/(1-gamma) = "
+              f"{res.bound:.5g}, {res.n_solves} solves", flush=True)
+
+
+class SolveCounter:
+    """Counts the conic solves (calls of :func:`cslqr_lib.sls.solver.solve`, every one the
+    library makes: cut rounds, relaxations, near-infeasibility checks, the linear programs)
+    while active."""
+
+    def __init__(self):
+        self.count = 0
+
+    def __enter__(self):
+        self.original = sls_solver.solve
+
+        def counted(*args, **kwargs):
+            self.count += 1
+            return self.original(*args, **kwargs)
+        sls_solver.solve = counted
+        return self
+
+    def __exit__(self, *exc):
+        sls_solver.solve = self.original
+
+
+def probes(names, L):
+    """Per plant: largest_certifiable_eps with every probe a full synthesize (the earlier
+    behaviour, ``optimise_probes=True``) against the feasibility probes and one optimising
+    synthesis at the certified end: the bracket, probes, conic solves, wall and CPU seconds."""
+    print("| plant | L | probes | certified eps | proven infeasible at | proven | probes | solves "
+          "| wall s | cpu s | design bound |\n|---|---|---|---|---|---|---|---|---|---|---|",
+          flush=True)
+    for name in names:
+        prob = plants.plant(name).problem()
+        for label, full in (("full synthesize", True), ("feasibility + 1 synthesize", False)):
+            wall, cpu = time.perf_counter(), time.process_time()
+            with SolveCounter() as n:
+                r = cl.largest_certifiable_eps(prob, L, optimise_probes=full)
+            wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+            bound = f"{r.design.bound:.6g}" if r.design is not None else "-"
+            print(f"| {name} | {L} | {label} | {r.eps:.5g} | {r.eps_infeasible:.5g} | "
+                  f"{'yes' if r.proven else 'no'} | {len(r.probes)} | {n.count} | {wall:.1f} | "
+                  f"{cpu:.1f} | {bound} |", flush=True)
+            print("  probes: " + ", ".join(f"{e:.4g} {o} {s:.1f}s" for e, o, s in r.probes)
+                  + (f"; final synthesize {r.optimise_seconds:.1f}s" if not full else ""),
+                  flush=True)
 
 
 def done_when(names, L):
@@ -136,7 +202,7 @@ def scaling(names, L):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--part", choices=("all", "table", "quadrotor", "map", "conservatism",
-                                           "scaling", "done-when", "optimum"),
+                                           "scaling", "done-when", "optimum", "probes"),
                     default="all")
     ap.add_argument("--plants", default=",".join(TABLE_PLANTS))
     ap.add_argument("--plant", default="double_integrator", help="the plant of the map")
@@ -157,6 +223,8 @@ def main(argv=None):
         done_when(args.plants.split(","), args.L)
     if args.part in ("all", "optimum"):
         optimum(args.plants.split(","), args.L)
+    if args.part == "probes":
+        probes(args.plants.split(","), args.L)
 
 
 if __name__ == "__main__":

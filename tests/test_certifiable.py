@@ -81,7 +81,7 @@ class _FakeEngine:
     """Certifies below ``a``, cannot decide in ``[a, b)``, proves infeasibility from ``b``."""
 
     def __init__(self, a, b):
-        self.a, self.b, self.calls = a, b, []
+        self.a, self.b, self.calls, self.optimised = a, b, [], []
 
     def synthesize(self, prob, L, uncertainty, sigma_eta):
         e = uncertainty.eps_A_inf
@@ -92,10 +92,17 @@ class _FakeEngine:
             raise cl.SearchInconclusiveError(f"unsettled at {e}")
         raise cl.InfeasibleError(f"infeasible at {e}", family="fake family", proof="fake proof")
 
+    def optimise(self, prob, L, uncertainty, sigma_eta):
+        """The final synthesis at the certified end: the optimised design there."""
+        e = uncertainty.eps_A_inf
+        self.optimised.append(e)
+        return ("optimised", e)
+
 
 def _fake(monkeypatch, a, b, l1=0.5):
     engine = _FakeEngine(a, b)
-    monkeypatch.setattr(certifiable, "synthesize", engine.synthesize)
+    monkeypatch.setattr(certifiable, "feasible_design", engine.synthesize)    # the probes
+    monkeypatch.setattr(certifiable, "synthesize", engine.optimise)           # the design kept
     # smallest_tau linear in eps with slope 1/l1: the L1 threshold is l1
     monkeypatch.setattr(certifiable, "smallest_tau", lambda prob, unc, L: unc.eps_A_inf / l1)
     return engine
@@ -106,7 +113,8 @@ def test_bisection_brackets_a_decided_edge(monkeypatch, di_bracket):
     r = certifiable.largest_certifiable_eps(di_bracket[0], 5)
     assert r.proven and r.eps < 0.0123 <= r.eps_infeasible <= 1.04 * r.eps
     assert r.eps_l1 == pytest.approx(0.5) and r.family == "fake family"
-    assert r.design == ("design", r.eps) and len(engine.calls) <= certifiable.MAX_PROBES
+    assert len(engine.calls) <= certifiable.MAX_PROBES
+    assert r.design == ("optimised", r.eps) and engine.optimised == [r.eps] and r.optimised
 
 
 def test_an_unsettled_window_is_not_called_proven(monkeypatch, di_bracket):
@@ -144,7 +152,7 @@ def test_a_nominal_proof_sends_the_search_to_zero_at_once(monkeypatch, di_bracke
         engine.calls.append(uncertainty.eps_A_inf)
         raise cl.InfeasibleError("nominal", family="state/input polytope G_x, G_u (nominal): "
                                  "state rows", proof="fake proof")
-    monkeypatch.setattr(certifiable, "synthesize", nominal)
+    monkeypatch.setattr(certifiable, "feasible_design", nominal)
     r = certifiable.largest_certifiable_eps(di_bracket[0], 5)
     assert r.nowhere and r.proven and len(engine.calls) == 2 and engine.calls[1] == 0.0
 

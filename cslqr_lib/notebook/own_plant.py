@@ -89,7 +89,7 @@ class Row:
                 f"{self.tau_ref:.3g} | {len(r.probes)} | {self.seconds:.0f} |")
 
 
-def row(name, L, rtol=0.04, max_probes=16):
+def row(name, L, rtol=0.04, max_probes=16, progress=None):
     """The table's line for library plant ``name`` (its own boxes, noise, weights and ``x0``).
 
     Parameters
@@ -102,6 +102,8 @@ def row(name, L, rtol=0.04, max_probes=16):
         Passed to :func:`cslqr_lib.largest_certifiable_eps`.
     max_probes : int
         Passed to :func:`cslqr_lib.largest_certifiable_eps`.
+    progress : callable or None
+        Passed to :func:`cslqr_lib.largest_certifiable_eps` (called after each probe).
 
     Returns
     -------
@@ -111,7 +113,7 @@ def row(name, L, rtol=0.04, max_probes=16):
     prob = p.problem()
     tau_ref = smallest_tau(prob, Uncertainty.uniform(EPS_REF), L)
     start = time.perf_counter()
-    r = largest_certifiable_eps(prob, L, rtol=rtol, max_probes=max_probes)
+    r = largest_certifiable_eps(prob, L, rtol=rtol, max_probes=max_probes, progress=progress)
     return Row(name, p.n, p.d, L, r, tau_ref, time.perf_counter() - start)
 
 

@@ -17,16 +17,36 @@ What proves infeasibility, cheapest first:
 * :func:`cslqr_lib.sls.diagnose.smallest_tau` ``>= 1``: the linear program over the dynamics
   alone (3.4), nondecreasing in ``eps`` (a minimum of nondecreasing functions); its
   threshold is located first by bisection on the LP;
-* otherwise :func:`cslqr_lib.sls.synthesis.synthesize` itself: its
+* otherwise the probe itself, :func:`cslqr_lib.sls.synthesis.feasible_design`: its
   :class:`cslqr_lib.InfeasibleError` carries the proof (``.proof``) and the binding family
-  (``.family``); a :class:`cslqr_lib.SearchInconclusiveError` (or any other
-  :class:`cslqr_lib.SolverFailedError`) proves nothing and is recorded as *unsettled* (the bracket above it is then not proven, :attr:`CertifiableEps.proven`);
+  (``.family``), the same as :func:`cslqr_lib.synthesize` would raise (the relaxation
+  ``R(tau_min, 1)`` of the whole window proven infeasible, or the window covered by intervals
+  whose relaxations ``R(a, b)`` are proven infeasible, :func:`cslqr_lib.sls.search.locate_window`);
+  a :class:`cslqr_lib.SearchInconclusiveError` (or any other
+  :class:`cslqr_lib.SolverFailedError`) proves nothing and is recorded as *unsettled* (the
+  bracket above it is then not proven, :attr:`CertifiableEps.proven`);
 * at ``eps = 0`` itself (:meth:`cslqr_lib.Uncertainty.uniform` ``(0)``: (3.6) at its limit
   ``eps -> 0``, the tail ``V`` free), tried once when a probe finds even the nominal problem
   infeasible (family ``"... (nominal) ..."``) or when no design is found down to
   ``EPS_FLOOR``: infeasibility there is infeasibility at every ``eps >= 0`` (the same
   monotonicity), and the result is then *proven* with ``eps = eps_infeasible = 0``: no
   model error at all can be certified at this ``L`` from this ``x0``.
+
+What each probe establishes. The bisection needs one bit per ``eps``, so a probe is a
+feasibility probe (:func:`cslqr_lib.sls.synthesis.feasible_design`), the tau search of
+:func:`cslqr_lib.synthesize` stopped at its first certified point: *certified* means a design
+of (3.6) at that ``eps`` whose certificate was checked (``l1 <= tau``, a certified
+``gamma < 1``, the polytopes re-checked by numpy: :mod:`cslqr_lib.sls.loop`), at some ``tau``
+that need not be the best; *infeasible* means the proof above; *unsettled* means neither. The
+classification is the one a full synthesis gives (a design at any ``tau`` is a design; a
+proof covers every ``tau``), only cheaper: no minimisation over ``tau`` after the first
+certified point, no tight final solve, and far above the edge usually one relaxation instead of
+a dozen exact evaluations. The design kept at the certified end :attr:`CertifiableEps.eps` is
+then optimised once by :func:`cslqr_lib.synthesize` at that ``eps`` (:attr:`CertifiableEps.design`
+is the optimised design there; should that synthesis fail, the probe's certified design is
+kept and :attr:`CertifiableEps.optimised` is False). ``optimise_probes=True`` makes every probe
+a full :func:`cslqr_lib.synthesize` instead (the earlier behaviour, for comparison:
+``benchmarks/plants.py --part probes``): the same bracket, slower.
 """
 import math
 import time
@@ -35,9 +55,10 @@ from dataclasses import dataclass, field
 from ..errors import InfeasibleError, SolverFailedError
 from ..model.problem import ConstrainedLQR
 from ..model.systems import Uncertainty
-from ..validation import MAX_FIR_LENGTH, as_nonneg, as_positive_int, as_real, check_type
+from ..validation import (MAX_FIR_LENGTH, as_bool, as_nonneg, as_positive_int, as_real,
+                          check_type)
 from .diagnose import smallest_tau
-from .synthesis import SynthesisResult, synthesize
+from .synthesis import SynthesisResult, feasible_design, synthesize
 
 RTOL = 0.04             # bracket: eps_infeasible <= (1 + RTOL) eps when proven
 LP_RTOL = 1e-3          # the threshold of smallest_tau = 1, this close
@@ -59,7 +80,8 @@ class CertifiableEps:
         The smallest ``eps`` at which (3.6) is proven infeasible (0.0 when it is proven
         infeasible at ``eps = 0``, :attr:`nowhere`).
     design : SynthesisResult or None
-        The certified design at :attr:`eps`.
+        The certified design at :attr:`eps`, optimised over ``tau`` and ``gamma`` by
+        :func:`cslqr_lib.synthesize` at that ``eps`` (see :attr:`optimised`).
     family : str
         The constraint family that binds at :attr:`eps_infeasible` (the
         :class:`cslqr_lib.InfeasibleError`'s ``family``).
@@ -76,10 +98,17 @@ class CertifiableEps:
     L : int
     sigma_eta : float
     probes : tuple of (float, str, float)
-        Every synthesis tried: ``(eps, "certified" | "infeasible" | "unsettled", seconds)``
-        (a design certified at ``eps = 0`` certifies no model error and is not kept).
+        Every probe tried (module docstring): ``(eps, "certified" | "infeasible" |
+        "unsettled", seconds)`` (a design certified at ``eps = 0`` certifies no model error
+        and is not kept).
     budget : Uncertainty
         The budgets at ``eps = 1``: the design at :attr:`eps` is for ``budget.times(eps)``.
+    optimised : bool
+        Whether :attr:`design` is :func:`cslqr_lib.synthesize`'s optimised design at :attr:`eps`
+        (False: that synthesis failed and the feasibility probe's certified design, at a
+        ``tau`` not optimised, is kept; also False without a design).
+    optimise_seconds : float
+        Wall time of that final synthesis (0 without one).
     """
 
     eps: float
@@ -94,6 +123,8 @@ class CertifiableEps:
     sigma_eta: float
     probes: tuple = field(default=())
     budget: Uncertainty = field(default_factory=lambda: Uncertainty.uniform(1.0))
+    optimised: bool = False
+    optimise_seconds: float = 0.0
 
     @property
     def ratio(self):
@@ -181,7 +212,7 @@ def l1_edge(prob, L, budget=None):
 
 
 def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PROBES,
-                            budget=None):
+                            budget=None, optimise_probes=False, progress=None):
     """The largest uniform model error ``eps`` for which the robust FIR problem (3.6) of
     length ``L`` is feasible (a certified controller exists, Theorem 3.1), bracketed by a
     certified design and a proof of infeasibility (module docstring).
@@ -197,13 +228,20 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
     rtol : float
         Stop when ``eps_infeasible <= (1 + rtol) eps``; in ``[1e-4, 1]``.
     max_probes : int
-        At most this many syntheses (each a full :func:`synthesize`, the one at ``eps = 0``
-        included), in ``[1, 100]``.
+        At most this many probes (each a feasibility probe, module docstring; the one at
+        ``eps = 0`` included; the final optimising synthesis at :attr:`CertifiableEps.eps` is
+        not counted), in ``[1, 100]``.
     budget : Uncertainty or None
         The shape of the model error: the design at ``eps`` is for ``budget.times(eps)``
         (``None``: ``Uncertainty.uniform(eps)``). For example the user's uniform budget seen in
         scaled coordinates, ``Scaling.uncertainty(Uncertainty.uniform(1))``: then ``eps`` is in
         the user's units.
+    optimise_probes : bool
+        Every probe a full :func:`synthesize` (optimised over ``tau``) instead of a feasibility
+        probe: the earlier behaviour, the same bracket at a higher cost (for comparison).
+    progress : callable or None
+        Called after the L1 edge with ``("L1 edge", eps_l1, seconds)`` and after every probe
+        with its entry of :attr:`CertifiableEps.probes` (long runs print them as they come).
 
     Returns
     -------
@@ -228,8 +266,15 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
     sigma_eta = as_nonneg(sigma_eta, "sigma_eta")
     rtol = as_real(rtol, "rtol", 1e-4, 1.0)
     max_probes = as_positive_int(max_probes, "max_probes", 100)
+    optimise_probes = as_bool(optimise_probes, "optimise_probes")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be a callable or None, got {type(progress).__name__}")
+    report = progress or (lambda entry: None)
+    start = time.perf_counter()
+    engine = synthesize if optimise_probes else feasible_design
     shape, _ = _budget(budget)
     eps_l1, tau_l1 = l1_edge(prob, L, shape)
+    report(("L1 edge", eps_l1, time.perf_counter() - start))
     hi, family = eps_l1, "L1 robustness (tau)"
     proof = (f"the linear program smallest_tau: the smallest L1 term is {tau_l1:.6g} >= 1 at "
              f"eps = {eps_l1:.6g}, L = {L}")
@@ -239,30 +284,30 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
         nonlocal hi, family, proof, lo, design
         start = time.perf_counter()
         try:
-            res = synthesize(prob, L, uncertainty=shape.times(eps), sigma_eta=sigma_eta)
+            res = engine(prob, L, uncertainty=shape.times(eps), sigma_eta=sigma_eta)
         except InfeasibleError as exc:
-            hi, family, proof = eps, exc.family, exc.proof
-            probes.append((eps, "infeasible", time.perf_counter() - start))
-            return "infeasible"
+            hi, family, proof, outcome = eps, exc.family, exc.proof, "infeasible"
         except SolverFailedError:       # SearchInconclusiveError, or every solver failed
             unsettled.append(eps)
-            probes.append((eps, "unsettled", time.perf_counter() - start))
-            return "unsettled"
-        lo, design = eps, res
-        probes.append((eps, "certified", time.perf_counter() - start))
-        return "certified"
+            outcome = "unsettled"
+        else:
+            lo, design, outcome = eps, res, "certified"
+        probes.append((eps, outcome, time.perf_counter() - start))
+        report(probes[-1])
+        return outcome
 
     def settle_at_zero():
         """(3.6) at eps = 0: infeasible there means infeasible everywhere (module docstring)."""
         nonlocal hi, family, proof
         start, outcome = time.perf_counter(), "certified"
         try:
-            synthesize(prob, L, uncertainty=shape.times(0.0), sigma_eta=sigma_eta)
+            engine(prob, L, uncertainty=shape.times(0.0), sigma_eta=sigma_eta)
         except InfeasibleError as exc:
             hi, family, proof, outcome = 0.0, exc.family, exc.proof, "infeasible"
         except SolverFailedError:
             outcome = "unsettled"
         probes.append((0.0, outcome, time.perf_counter() - start))
+        report(probes[-1])
         return outcome == "infeasible"
 
     eps, zero_tried = hi / (1 + rtol) ** 0.5, False
@@ -288,12 +333,22 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
         probe(math.sqrt(a * b))
     if design is None:
         lo = 0.0
+    optimised, optimise_seconds = optimise_probes and design is not None, 0.0
+    if design is not None and not optimise_probes:
+        start = time.perf_counter()
+        try:        # the probe's design is certified; this one is also optimised over tau
+            design, optimised = synthesize(prob, L, uncertainty=shape.times(lo),
+                                           sigma_eta=sigma_eta), True
+        except (InfeasibleError, SolverFailedError):
+            pass    # a solver's slip against a certified point: keep the probe's design
+        optimise_seconds = time.perf_counter() - start
     bracketed = design is not None and hi <= (1 + rtol) * lo * (1 + 1e-12) and not any(
         lo < u < hi for u in unsettled)
     proven = bracketed or hi == 0.0
     return CertifiableEps(eps=lo, eps_infeasible=hi, design=design, family=family, proof=proof,
                           proven=proven, unsettled=tuple(sorted(unsettled)), eps_l1=eps_l1, L=L,
-                          sigma_eta=sigma_eta, probes=tuple(probes), budget=shape)
+                          sigma_eta=sigma_eta, probes=tuple(probes), budget=shape,
+                          optimised=optimised, optimise_seconds=optimise_seconds)
 
 
 __all__ = ["CertifiableEps", "l1_edge", "largest_certifiable_eps"]

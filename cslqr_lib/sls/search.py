@@ -55,7 +55,7 @@ PROBES = (0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.6, 0.85)
 
 
 def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_evals=24,
-                      known=None, outcome=None):
+                      known=None, outcome=None, stop_at_first_feasible=False):
     """Minimise the optimal value of (3.6) over ``tau in [tau_min, 1)`` with few evaluations.
 
     From ``start`` (or, while infeasible, the :data:`PROBES`), each step evaluates where the
@@ -76,7 +76,10 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_e
       ``xtol (1 - tau_min)``; when the data are not convex, under unimodality alone, the
       minimiser lies between the returned ``tau``'s evaluated neighbours (golden section
       narrowed them to that width): a local optimum at that resolution;
-    * when the budget runs out: only the first.
+    * when the budget runs out: only the first;
+    * with ``stop_at_first_feasible`` (``outcome["stop"] == "first feasible"``): the search
+      ends at the first feasible point (the start or a probe), which is returned; it proves
+      feasibility of (3.6) and nothing about optimality.
 
     Parameters
     ----------
@@ -97,8 +100,12 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_e
     known : dict or None
         ``tau -> (value, slope[, lower])`` already evaluated (e.g. by :func:`locate_window`).
     outcome : dict or None
-        Filled with ``stop`` (``"model"``, ``"resolution"``, ``"budget"`` or ``"infeasible"``),
-        ``convex`` and ``lower_bound`` (:func:`cslqr_lib.sls.tau_model.next_point`).
+        Filled with ``stop`` (``"model"``, ``"resolution"``, ``"budget"``, ``"infeasible"`` or
+        ``"first feasible"``), ``convex`` and ``lower_bound``
+        (:func:`cslqr_lib.sls.tau_model.next_point`).
+    stop_at_first_feasible : bool
+        Return the first feasible point evaluated instead of minimising (a feasibility probe:
+        :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`).
 
     Returns
     -------
@@ -127,6 +134,9 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_e
     if not any(math.isfinite(v[0]) for v in seen.values()):
         outcome.update(stop="infeasible", convex=True, lower_bound=math.nan)
         return None, seen
+    if stop_at_first_feasible:
+        outcome.update(stop="first feasible", convex=False, lower_bound=math.nan)
+        return min(seen, key=lambda t: seen[t][0]), seen
     while True:
         t, info = tau_model.next_point(seen, tau_min, hi_end, ftol, xtol * span)
         outcome.update(info)
@@ -297,12 +307,17 @@ class TauSearch:
         """
         return self.measure(tau)[:2]
 
-    def measure(self, tau):
+    def measure(self, tau, rtol=SEARCH_RTOL, slope=True):
         """:meth:`evaluate` with the lower bound the search's model uses.
 
         Parameters
         ----------
         tau : float
+        rtol : float
+            Relative tolerance of the cut loop (:func:`cslqr_lib.sls.loop.solve`): every point
+            returned is certified whatever it is; a looser one stops the loop earlier.
+        slope : bool
+            Also the slope from the duals (``nan`` otherwise).
 
         Returns
         -------
@@ -311,7 +326,7 @@ class TauSearch:
             ``value``; ``(inf, nan, inf)`` when proven infeasible or every solver failed.
         """
         try:
-            pt = self.solve(self.numbers(tau), rtol=SEARCH_RTOL, slope=True)
+            pt = self.solve(self.numbers(tau), rtol=rtol, slope=slope)
         except ProvenInfeasible:
             self.n_solves += 1
             return math.inf, math.nan, math.inf
@@ -347,10 +362,20 @@ class TauSearch:
         self.n_solves += pt.n_solves
         return pt.value
 
-    def run(self, tau_min, ftol=1e-4):
+    def run(self, tau_min, ftol=1e-4, stop_at_first_feasible=False):
         """Minimise over ``tau in [tau_min, 1)``: :func:`minimise_over_tau` from the probes;
         when none is feasible, :func:`locate_window` over the whole window and, if it finds a
         feasible ``tau``, the search again from there.
+
+        With ``stop_at_first_feasible`` the same search decides feasibility only (a probe of
+        :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`): first the relaxation
+        ``R(tau_min, 1)`` of the whole window (one cut loop; proven infeasible, it proves
+        (3.6) infeasible for every ``tau`` at once, the usual case far above the edge); then
+        the probes of :func:`minimise_over_tau` at the relaxations' tolerance
+        :data:`RELAX_RTOL` and without slopes, ending at the first certified point; when none
+        is certified, :func:`locate_window` as above, ending at the ``tau`` it finds (no
+        restart). What is returned proves feasibility and nothing about optimality; ``None``
+        means the same as without the option (:attr:`window`: proven empty or unsettled).
 
         Parameters
         ----------
@@ -358,13 +383,18 @@ class TauSearch:
             The smallest achievable L1 term (``< 1``).
         ftol : float
             As for :func:`minimise_over_tau`.
+        stop_at_first_feasible : bool
+            Decide feasibility instead of minimising (above).
 
         Returns
         -------
         float or None
-            The best feasible ``tau`` (a key of :attr:`points`), ``None`` when none was found
-            (then :attr:`window` says whether infeasibility is proven).
+            The best feasible ``tau`` (a key of :attr:`points`; with ``stop_at_first_feasible``
+            the first one certified), ``None`` when none was found (then :attr:`window` says
+            whether infeasibility is proven).
         """
+        if stop_at_first_feasible:
+            return self._first_feasible(tau_min)
         t_best, evals = minimise_over_tau(self.measure, tau_min, ftol=ftol, outcome=self.outcome)
         if t_best not in self.points:         # no probe was feasible: settle the whole window
             self.window = locate_window(self.measure, self.relax, tau_min, evals)
@@ -374,3 +404,23 @@ class TauSearch:
                                                   max_evals=len(evals) + 24, outcome=self.outcome)
         self.evaluations = {t: v[:2] for t, v in evals.items()}
         return t_best if t_best in self.points else None
+
+    def _first_feasible(self, tau_min):
+        """:meth:`run` with ``stop_at_first_feasible`` (its docstring)."""
+        if self.relax(tau_min, 1.0) == math.inf:
+            self.window = Window(proven_empty=[(tau_min, 1.0)], n_relaxations=1)
+            self.outcome = dict(stop="infeasible", convex=True, lower_bound=math.nan)
+            return None
+
+        def feasible(tau):
+            return self.measure(tau, rtol=RELAX_RTOL, slope=False)
+        t_first, evals = minimise_over_tau(feasible, tau_min, outcome=self.outcome,
+                                           stop_at_first_feasible=True)
+        if t_first not in self.points:
+            self.window = locate_window(feasible, self.relax, tau_min, evals)
+            self.window.n_relaxations += 1                      # R(tau_min, 1) above
+            t_first = self.window.tau
+            if t_first is not None:
+                self.outcome["stop"] = "first feasible"
+        self.evaluations = {t: v[:2] for t, v in evals.items()}
+        return t_first if t_first in self.points else None

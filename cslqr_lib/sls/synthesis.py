@@ -324,10 +324,7 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
     """
     L, gamma, tau, sigma_eta, paper_l1, solver = _validate_args(
         prob, L, uncertainty, gamma, tau, sigma_eta, paper_l1, solver)
-    chain = None if solver is None else ((solver, {}),)
-    design = Design(prob, L, uncertainty, sigma_eta, paper_l1, chain=chain)
-    if design.program.bank is not None:
-        design.program.bank.clear()              # every synthesis starts from the same cuts
+    design = _fresh_design(prob, L, uncertainty, sigma_eta, paper_l1, solver)
     if uncertainty is None:
         try:
             pt = design.solve(design.numbers())
@@ -347,7 +344,56 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
     return _optimise_tau(design, gamma)
 
 
-def _optimise_tau(design, gamma):
+def _fresh_design(prob, L, uncertainty, sigma_eta, paper_l1, solver):
+    """The :class:`Design` of validated arguments, its cut bank emptied (every synthesis
+    starts from the same cuts)."""
+    chain = None if solver is None else ((solver, {}),)
+    design = Design(prob, L, uncertainty, sigma_eta, paper_l1, chain=chain)
+    if design.program.bank is not None:
+        design.program.bank.clear()
+    return design
+
+
+def feasible_design(prob, L, uncertainty, sigma_eta=0.0, paper_l1=False, solver=None):
+    """Whether the robust FIR problem (3.6) (``gamma`` and ``tau`` free) is feasible: a
+    certified design at *some* ``tau``, or the proof that there is none. The same search as
+    :func:`synthesize` (:meth:`cslqr_lib.sls.search.TauSearch.run` with
+    ``stop_at_first_feasible``), ended at its first certified point and without the tight
+    solve; the proofs of infeasibility are :func:`synthesize`'s (the L1 family by
+    :func:`smallest_tau`, the window by relaxations ``R(a, b)``).
+
+    Parameters
+    ----------
+    prob, L, sigma_eta, paper_l1, solver
+        As for :func:`synthesize`.
+    uncertainty : Uncertainty
+        The model-error budget (required: the nominal problem has no ``tau`` to search).
+
+    Returns
+    -------
+    SynthesisResult
+        A certified design of (3.6): ``l1 <= tau`` and ``gamma < 1`` hold (Theorem 3.1
+        applies), but ``bound`` is not minimised over ``tau`` (``info["tau_search"]["stop"]
+        == "first feasible"``; :func:`synthesize` gives the optimised design).
+
+    Raises
+    ------
+    TypeError, ValueError
+        For bad arguments, before any solve.
+    InfeasibleError
+        With ``proof`` and ``family``, as :func:`synthesize` raises it.
+    SolverFailedError
+        (:class:`cslqr_lib.SearchInconclusiveError`) when neither a design nor a proof was
+        found.
+    """
+    check_type(uncertainty, "uncertainty", Uncertainty)
+    L, _, _, sigma_eta, paper_l1, solver = _validate_args(
+        prob, L, uncertainty, None, None, sigma_eta, paper_l1, solver)
+    design = _fresh_design(prob, L, uncertainty, sigma_eta, paper_l1, solver)
+    return _optimise_tau(design, None, stop_at_first_feasible=True)
+
+
+def _optimise_tau(design, gamma, stop_at_first_feasible=False):
     """The outer minimisation (4.1) over ``tau`` at free (or fixed) gamma (module docstring), by
     :class:`cslqr_lib.sls.search.TauSearch`, then one tight solve at the chosen ``tau``.
 
@@ -368,6 +414,9 @@ def _optimise_tau(design, gamma):
     the search;
     :class:`cslqr_lib.InfeasibleError` is raised only when every interval of ``[tau_min, 1]`` is
     proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some could not be settled.
+
+    ``stop_at_first_feasible``: the search decides feasibility only and its first certified
+    point is returned as it is (:func:`feasible_design`); the errors are the same.
     """
     tau_min = diagnose.smallest_tau(design.prob, design.unc, design.L, design.paper_l1)
     if tau_min >= 1:
@@ -375,7 +424,7 @@ def _optimise_tau(design, gamma):
     scale = 1.0 if gamma is None else 1.0 / (1.0 - gamma)    # the value compared is J/(1-gamma)
     search = TauSearch(design.solve, lambda t: design.numbers(t, gamma),
                        len(design.chain or SOLVER_CHAIN), scale)
-    t_best = search.run(tau_min)
+    t_best = search.run(tau_min, stop_at_first_feasible=stop_at_first_feasible)
     evals, failures = search.evaluations, search.failures
     if t_best is None:
         if search.window.unsettled:
@@ -383,6 +432,10 @@ def _optimise_tau(design, gamma):
                                         sorted(failures))
         raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=search.window)
     searched = search.points[t_best]
+    info = dict(tau_evaluations=sorted((t, v) for t, (v, _) in evals.items()), tau_min=tau_min,
+                tau_failures=sorted(failures), tau_search=dict(search.outcome))
+    if stop_at_first_feasible:
+        return design.result(searched, t_best, gamma, search.n_solves, info)
     try:
         pt = design.solve(design.numbers(t_best, gamma), rtol=FINAL_RTOL)
         search.n_solves += pt.n_solves
@@ -393,8 +446,7 @@ def _optimise_tau(design, gamma):
         pt = searched
     if pt.value > searched.value:        # the tight solve ended at its round limit above the
         pt = dataclasses.replace(searched, lower=max(searched.lower, pt.lower))   # loose one
-    info = dict(tau_evaluations=sorted((t, v) for t, (v, _) in evals.items()), tau_min=tau_min,
-                tau_failures=sorted(failures), tau_search=dict(search.outcome))
+    info["tau_failures"] = sorted(failures)
     res = design.result(pt, t_best, gamma, search.n_solves, info)
     res.info["relative_gap"] = res.bound / res.lower - 1 if res.lower > 0 else math.nan
     if res.info["relative_gap"] > GAP_WARN:
@@ -406,4 +458,4 @@ def _optimise_tau(design, gamma):
     return res
 
 
-__all__ = ["Design", "SynthesisResult", "smallest_tau", "synthesize"]
+__all__ = ["Design", "SynthesisResult", "feasible_design", "smallest_tau", "synthesize"]
