@@ -240,7 +240,7 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
         Every probe a full :func:`synthesize` (optimised over ``tau``) instead of a feasibility
         probe: the earlier behaviour, the same bracket at a higher cost (for comparison).
     progress : callable or None
-        Called after the L1 edge with ``("L1 edge", eps_l1, seconds)`` and after every probe
+        Called after the L1 edge with ``(eps_l1, "L1 edge", seconds)`` and after every probe
         with its entry of :attr:`CertifiableEps.probes` (long runs print them as they come).
 
     Returns
@@ -274,7 +274,7 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
     engine = synthesize if optimise_probes else feasible_design
     shape, _ = _budget(budget)
     eps_l1, tau_l1 = l1_edge(prob, L, shape)
-    report(("L1 edge", eps_l1, time.perf_counter() - start))
+    report((eps_l1, "L1 edge", time.perf_counter() - start))
     hi, family = eps_l1, "L1 robustness (tau)"
     proof = (f"the linear program smallest_tau: the smallest L1 term is {tau_l1:.6g} >= 1 at "
              f"eps = {eps_l1:.6g}, L = {L}")
