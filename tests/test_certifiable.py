@@ -15,8 +15,10 @@ import pytest
 
 import cslqr_lib as cl
 import cslqr_lib.sls.certifiable as certifiable
+import cslqr_lib.sls.search as search
 from cslqr_lib.model import plants
 from cslqr_lib.sls.loop import FEAS_TOL
+from cslqr_lib.sls.synthesis import feasible_design
 
 L = 6
 
@@ -162,3 +164,83 @@ def test_l1_threshold_is_the_lp_edge(di_bracket):
     t_hi = cl.smallest_tau(prob, cl.Uncertainty.uniform(r.eps_l1), L)
     t_lo = cl.smallest_tau(prob, cl.Uncertainty.uniform(r.eps_l1 / (1 + 2 * certifiable.LP_RTOL)), L)
     assert t_hi >= 1 > t_lo
+
+
+# The feasibility probes (module docstring of cslqr_lib.sls.certifiable): the same bracket as
+# full syntheses, the design at .eps the optimised one, and no infeasibility without a proof.
+
+#: The brackets of the graph Laplacian at L = 3 with every probe a full synthesize (measured on
+#: the commit before the feasibility probes, and by optimise_probes=True): (eps, eps_infeasible).
+LAPLACIAN_L3 = (0.16004, 0.16532)
+
+
+def test_feasibility_probes_give_the_bracket_of_full_syntheses(di_bracket):
+    prob, r = di_bracket
+    full = cl.largest_certifiable_eps(prob, L, optimise_probes=True)
+    assert full.proven and r.proven
+    assert r.eps == pytest.approx(full.eps, rel=certifiable.RTOL)
+    assert r.eps_infeasible == pytest.approx(full.eps_infeasible, rel=certifiable.RTOL)
+    assert r.family == full.family
+    assert r.optimised and full.optimised
+
+
+def test_laplacian_bracket_is_the_one_of_full_syntheses():
+    prob = plants.graph_laplacian().problem()
+    r = cl.largest_certifiable_eps(prob, 3)
+    assert r.proven and r.optimised
+    assert r.eps == pytest.approx(LAPLACIAN_L3[0], rel=certifiable.RTOL)
+    assert r.eps_infeasible == pytest.approx(LAPLACIAN_L3[1], rel=certifiable.RTOL)
+
+
+def test_the_design_at_eps_is_a_fresh_synthesis_there(di_bracket):
+    prob, r = di_bracket
+    fresh = cl.synthesize(prob, L, uncertainty=cl.Uncertainty.uniform(r.eps))
+    res = r.design
+    assert r.optimised and res.info["tau_search"]["stop"] != "first feasible"
+    assert res.tau == pytest.approx(fresh.tau, rel=1e-6)
+    assert res.bound == pytest.approx(fresh.bound, rel=1e-4)        # FINAL_RTOL
+    assert res.gamma == pytest.approx(fresh.gamma, rel=1e-4)
+    assert np.allclose(res.phi_x, fresh.phi_x, atol=1e-5)
+    assert np.allclose(res.phi_u, fresh.phi_u, atol=1e-5)
+
+
+def test_the_infeasible_end_carries_its_proof(di_bracket):
+    prob, r = di_bracket
+    with pytest.raises(cl.InfeasibleError) as info:
+        feasible_design(prob, L, cl.Uncertainty.uniform(r.eps_infeasible))
+    assert info.value.proof and "proven empty" in info.value.proof
+    assert info.value.family == r.family and r.proof == info.value.proof
+
+
+def test_far_above_the_edge_one_relaxation_proves_the_whole_window(di_bracket):
+    # The first probe, just below the L1 edge: R(tau_min, 1) proven infeasible covers every
+    # tau at once, no exact evaluation needed
+    prob, r = di_bracket
+    eps = r.eps_l1 / (1 + certifiable.RTOL) ** 0.5
+    assert r.probes[0][:2] == (pytest.approx(eps), "infeasible")
+    with pytest.raises(cl.InfeasibleError) as info:
+        feasible_design(prob, L, cl.Uncertainty.uniform(eps))
+    assert info.value.proof.startswith("1 intervals covering")
+
+
+def test_the_probe_design_is_certified_at_some_tau(di_bracket):
+    prob, r = di_bracket
+    e = 0.95 * r.eps
+    res = feasible_design(prob, L, cl.Uncertainty.uniform(e))
+    assert res.info["tau_search"]["stop"] == "first feasible"
+    assert cl.l1_robustness(res.phi_x, res.phi_u, res.V, e, e) <= res.tau + FEAS_TOL
+    stacked = np.concatenate([res.phi_x, res.phi_u], axis=1)
+    _, upper, _ = cl.hinf_bounds(stacked)
+    assert math.sqrt(2) * e * upper + np.linalg.norm(res.V, 2) < 1
+
+
+def test_no_infeasibility_without_a_proof(monkeypatch, di_bracket):
+    # Every relaxation R(a, b) fails to solve: nothing can prove the window empty, so the probe
+    # just above the edge (every exact evaluation infeasible) must not claim infeasibility.
+    prob, r = di_bracket
+    monkeypatch.setattr(search.TauSearch, "relax", lambda self, a, b: math.nan)
+    with pytest.raises(cl.SearchInconclusiveError):
+        feasible_design(prob, L, cl.Uncertainty.uniform(r.eps_infeasible))
+    out = cl.largest_certifiable_eps(prob, L, max_probes=2)
+    assert out.eps_infeasible == out.eps_l1 and out.family == "L1 robustness (tau)"
+    assert out.unsettled and not out.proven
