@@ -88,8 +88,8 @@ def test_certificate_in_scaled_coordinates_is_one_in_the_users(di):
 def test_certifiable_eps_in_units_of_a_budget(di, monkeypatch):
     # budget = uniform(2): every probe designs for budget.times(eps), and the L1 edge halves
     import cslqr_lib.sls.certifiable as certifiable
-    seen, real = [], certifiable.synthesize
-    monkeypatch.setattr(certifiable, "synthesize",
+    seen, real = [], certifiable.feasible_design            # the probes
+    monkeypatch.setattr(certifiable, "feasible_design",
                         lambda prob, L, uncertainty, **kw: seen.append(uncertainty) or real(
                             prob, L, uncertainty=uncertainty, **kw))
     r = cl.largest_certifiable_eps(di, 6, max_probes=2, budget=cl.Uncertainty.uniform(2.0))

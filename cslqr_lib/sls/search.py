@@ -34,6 +34,12 @@ feasible ``tau`` is found, or every interval is proven empty (then infeasibility
 all of ``[tau_min, 1)``), or intervals shorter than the resolution remain unsettled (then
 nothing is claimed).
 
+The same search decides feasibility alone (``stop_at_first_feasible``, the probes of
+:func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`): it ends at the first certified
+point, and starts with ``R(tau_min, 1)``, whose proof of infeasibility settles the whole window
+in one program (the usual case far above the edge, where the probes would otherwise spend a
+dozen exact evaluations and as many relaxations). The proofs are the same.
+
 :class:`TauSearch` is the one closure both searches minimise: the exact program of one design at
 ``tau`` (a certified :class:`cslqr_lib.sls.loop.Point`, or ``inf`` when a solver proves it
 infeasible or every solver fails) and its relaxation ``R(a, b)``, with the probes, the window
