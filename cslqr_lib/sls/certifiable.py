@@ -39,8 +39,10 @@ of (3.6) at that ``eps`` whose certificate was checked (``l1 <= tau``, a certifi
 ``gamma < 1``, the polytopes re-checked by numpy: :mod:`cslqr_lib.sls.loop`), at some ``tau``
 that need not be the best; *infeasible* means the proof above; *unsettled* means neither. The
 classification is the one a full synthesis gives (a design at any ``tau`` is a design; a
-proof covers every ``tau``), only cheaper: no minimisation over ``tau`` after the first
-certified point, no tight final solve, and far above the edge usually one relaxation instead of
+proof covers every ``tau``; only where solvers fail can the two differ, and a failure is never
+read as a proof), only cheaper: no minimisation over ``tau`` after the first certified point,
+cut loops stopped at the relaxations' tolerance (every point returned is certified whatever
+the tolerance), no tight final solve, and far above the edge usually one relaxation instead of
 a dozen exact evaluations. The design kept at the certified end :attr:`CertifiableEps.eps` is
 then optimised once by :func:`cslqr_lib.synthesize` at that ``eps`` (:attr:`CertifiableEps.design`
 is the optimised design there; should that synthesis fail, the probe's certified design is
