@@ -38,7 +38,10 @@ The same search decides feasibility alone (``stop_at_first_feasible``, the probe
 :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`): it ends at the first certified
 point, and starts with ``R(tau_min, 1)``, whose proof of infeasibility settles the whole window
 in one program (the usual case far above the edge, where the probes would otherwise spend a
-dozen exact evaluations and as many relaxations). The proofs are the same.
+dozen exact evaluations and as many relaxations); below that, the intervals between the
+:data:`PROBES` are settled by relaxations before any exact evaluation other than the start, and
+every cut loop stops at its first certified point (:data:`FEASIBLE_RTOL`). The proofs are the
+same.
 
 :class:`TauSearch` is the one closure both searches minimise: the exact program of one design at
 ``tau`` (a certified :class:`cslqr_lib.sls.loop.Point`, or ``inf`` when a solver proves it
@@ -55,13 +58,14 @@ from .solver import ProvenInfeasible
 
 SEARCH_RTOL = 1e-3    # relative tolerance of the solves inside the tau search
 RELAX_RTOL = 1e-2     # ... and of the relaxations that settle the feasible window
+FEASIBLE_RTOL = 1e3   # ... and of every solve of a feasibility probe (any certified point)
 START = 0.3                   # first evaluation at tau_min + START (1 - tau_min)
 XTOL = 1e-4                   # resolution of the search, relative to 1 - tau_min
 PROBES = (0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.6, 0.85)
 
 
 def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_evals=24,
-                      known=None, outcome=None, stop_at_first_feasible=False):
+                      known=None, outcome=None):
     """Minimise the optimal value of (3.6) over ``tau in [tau_min, 1)`` with few evaluations.
 
     From ``start`` (or, while infeasible, the :data:`PROBES`), each step evaluates where the
@@ -82,10 +86,7 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_e
       ``xtol (1 - tau_min)``; when the data are not convex, under unimodality alone, the
       minimiser lies between the returned ``tau``'s evaluated neighbours (golden section
       narrowed them to that width): a local optimum at that resolution;
-    * when the budget runs out: only the first;
-    * with ``stop_at_first_feasible`` (``outcome["stop"] == "first feasible"``): the search
-      ends at the first feasible point (the start or a probe), which is returned; it proves
-      feasibility of (3.6) and nothing about optimality.
+    * when the budget runs out: only the first.
 
     Parameters
     ----------
@@ -106,12 +107,8 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_e
     known : dict or None
         ``tau -> (value, slope[, lower])`` already evaluated (e.g. by :func:`locate_window`).
     outcome : dict or None
-        Filled with ``stop`` (``"model"``, ``"resolution"``, ``"budget"``, ``"infeasible"`` or
-        ``"first feasible"``), ``convex`` and ``lower_bound``
-        (:func:`cslqr_lib.sls.tau_model.next_point`).
-    stop_at_first_feasible : bool
-        Return the first feasible point evaluated instead of minimising (a feasibility probe:
-        :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`).
+        Filled with ``stop`` (``"model"``, ``"resolution"``, ``"budget"`` or ``"infeasible"``),
+        ``convex`` and ``lower_bound`` (:func:`cslqr_lib.sls.tau_model.next_point`).
 
     Returns
     -------
@@ -140,9 +137,6 @@ def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_e
     if not any(math.isfinite(v[0]) for v in seen.values()):
         outcome.update(stop="infeasible", convex=True, lower_bound=math.nan)
         return None, seen
-    if stop_at_first_feasible:
-        outcome.update(stop="first feasible", convex=False, lower_bound=math.nan)
-        return min(seen, key=lambda t: seen[t][0]), seen
     while True:
         t, info = tau_model.next_point(seen, tau_min, hi_end, ftol, xtol * span)
         outcome.update(info)
@@ -182,7 +176,8 @@ class Window:
     n_relaxations: int = 0
 
 
-def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxations=60):
+def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxations=60,
+                  cuts=()):
     """Find a feasible ``tau`` in ``[tau_min, 1]``, or prove there is none (module docstring).
 
     Parameters
@@ -200,13 +195,16 @@ def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxati
         Intervals shorter than ``resolution (1 - tau_min)`` are not split further.
     max_relaxations : int
         Budget of relaxations.
+    cuts : sequence of float
+        More points splitting ``[tau_min, 1]`` at the start, not evaluated (the intervals
+        between them are settled by their relaxations first).
 
     Returns
     -------
     Window
     """
     span = 1.0 - tau_min
-    cuts = sorted({tau_min, 1.0, *(t for t in known if tau_min < t < 1.0)})
+    cuts = sorted({tau_min, 1.0, *(t for t in (*known, *cuts) if tau_min < t < 1.0)})
     queue = list(zip(cuts[:-1], cuts[1:]))
     out = Window()
     while queue:
@@ -345,12 +343,15 @@ class TauSearch:
         lower = getattr(pt, "lower", pt.value)    # (a stand-in point may carry no lower bound)
         return pt.value * self.scale, pt.slope * self.scale, lower * self.scale
 
-    def relax(self, a, b):
+    def relax(self, a, b, rtol=RELAX_RTOL):
         """The relaxation ``R(a, b)`` (:func:`relaxed`), as :func:`locate_window` asks it.
 
         Parameters
         ----------
         a, b : float
+        rtol : float
+            Relative tolerance of its cut loop (only a proof of infeasibility is used; a
+            certified point, at any tolerance, says the interval cannot be proven empty).
 
         Returns
         -------
@@ -358,7 +359,7 @@ class TauSearch:
             ``inf`` when proven infeasible, ``nan`` when every solver failed, else its value.
         """
         try:
-            pt = self.solve(relaxed(self.numbers(a), b), rtol=RELAX_RTOL)
+            pt = self.solve(relaxed(self.numbers(a), b), rtol=rtol)
         except ProvenInfeasible:
             self.n_solves += 1
             return math.inf
@@ -373,15 +374,18 @@ class TauSearch:
         when none is feasible, :func:`locate_window` over the whole window and, if it finds a
         feasible ``tau``, the search again from there.
 
-        With ``stop_at_first_feasible`` the same search decides feasibility only (a probe of
-        :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`): first the relaxation
-        ``R(tau_min, 1)`` of the whole window (one cut loop; proven infeasible, it proves
-        (3.6) infeasible for every ``tau`` at once, the usual case far above the edge); then
-        the probes of :func:`minimise_over_tau` at the relaxations' tolerance
-        :data:`RELAX_RTOL` and without slopes, ending at the first certified point; when none
-        is certified, :func:`locate_window` as above, ending at the ``tau`` it finds (no
-        restart). What is returned proves feasibility and nothing about optimality; ``None``
-        means the same as without the option (:attr:`window`: proven empty or unsettled).
+        With ``stop_at_first_feasible`` the same pieces decide feasibility only (a probe of
+        :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`), every solve at
+        :data:`FEASIBLE_RTOL` (any certified point will do) and without slopes: first the
+        relaxation ``R(tau_min, 1)`` of the whole window (proven infeasible, it proves (3.6)
+        infeasible for every ``tau`` at once, the usual case far above the edge); then the
+        exact program at the start ``tau_min + START (1 - tau_min)``; if that is not
+        certified, :func:`locate_window` on ``[tau_min, 1]`` cut at the start and at the
+        :data:`PROBES` (not evaluated: their intervals are settled by relaxations first, one
+        program each where they are empty, instead of an exact evaluation and a relaxation),
+        ending at the first certified ``tau`` it finds (no restart). What is returned proves
+        feasibility and nothing about optimality; ``None`` means the same as without the
+        option (:attr:`window`: proven empty or unsettled).
 
         Parameters
         ----------
@@ -413,20 +417,24 @@ class TauSearch:
 
     def _first_feasible(self, tau_min):
         """:meth:`run` with ``stop_at_first_feasible`` (its docstring)."""
-        if self.relax(tau_min, 1.0) == math.inf:
-            self.window = Window(proven_empty=[(tau_min, 1.0)], n_relaxations=1)
-            self.outcome = dict(stop="infeasible", convex=True, lower_bound=math.nan)
-            return None
+        def relax(a, b):
+            return self.relax(a, b, rtol=FEASIBLE_RTOL)
 
         def feasible(tau):
-            return self.measure(tau, rtol=RELAX_RTOL, slope=False)
-        t_first, evals = minimise_over_tau(feasible, tau_min, outcome=self.outcome,
-                                           stop_at_first_feasible=True)
+            return self.measure(tau, rtol=FEASIBLE_RTOL, slope=False)
+        self.outcome = dict(stop="infeasible", convex=True, lower_bound=math.nan)
+        span = 1.0 - tau_min
+        if relax(tau_min, 1.0) == math.inf:
+            self.window = Window(proven_empty=[(tau_min, 1.0)], n_relaxations=1)
+            return None
+        t_first = tau_min + START * span
+        evals = {t_first: feasible(t_first)}
         if t_first not in self.points:
-            self.window = locate_window(feasible, self.relax, tau_min, evals)
+            self.window = locate_window(feasible, relax, tau_min, evals,
+                                        cuts=[tau_min + f * span for f in PROBES])
             self.window.n_relaxations += 1                      # R(tau_min, 1) above
             t_first = self.window.tau
-            if t_first is not None:
-                self.outcome["stop"] = "first feasible"
+        if t_first is not None:
+            self.outcome["stop"] = "first feasible"
         self.evaluations = {t: v[:2] for t, v in evals.items()}
         return t_first if t_first in self.points else None
