@@ -76,7 +76,7 @@ def smallest_tau(prob, uncertainty, L, paper_l1=False):
     return float(problem.value)
 
 
-def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
+def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None, hint=True):
     """The :class:`InfeasibleError` for a robust synthesis that is proven to have no solution.
 
     Called only with a proof: ``tau_min >= 1`` (the L1 family alone), ``tau < tau_min``, a
@@ -99,6 +99,10 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
         :func:`smallest_tau` if already known.
     window : cslqr_lib.sls.search.Window or None
         The proof over the whole window, when ``tau`` was searched.
+    hint : bool
+        Whether to solve the linear program at ``2 L`` for the "increase L" advice (message
+        only; the feasibility probes of :func:`cslqr_lib.largest_certifiable_eps` skip it:
+        the family and the proof do not depend on it).
 
     Returns
     -------
@@ -112,7 +116,7 @@ def infeasibility(design, tau=None, gamma=None, tau_min=None, window=None):
     if tau_min is None:
         tau_min = smallest_tau(prob, unc, L, design.paper_l1)
     eps = f"eps_A_inf = {unc.eps_A_inf:g}, eps_B_inf = {unc.eps_B_inf:g}"
-    longer = _longer_fir_hint(design, tau_min)
+    longer = _longer_fir_hint(design, tau_min) if hint else ""
     lp = f"the linear program smallest_tau: the smallest L1 term is {tau_min:.6g} at L = {L}"
     if tau_min >= 1:
         return InfeasibleError(

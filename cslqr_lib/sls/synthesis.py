@@ -381,7 +381,8 @@ def feasible_design(prob, L, uncertainty, sigma_eta=0.0, paper_l1=False, solver=
     TypeError, ValueError
         For bad arguments, before any solve.
     InfeasibleError
-        With ``proof`` and ``family``, as :func:`synthesize` raises it.
+        With ``proof`` and ``family``, as :func:`synthesize` raises it (its message without
+        the "increase L" advice: that costs a linear program at ``2 L``).
     SolverFailedError
         (:class:`cslqr_lib.SearchInconclusiveError`) when neither a design nor a proof was
         found.
@@ -416,11 +417,14 @@ def _optimise_tau(design, gamma, stop_at_first_feasible=False):
     proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some could not be settled.
 
     ``stop_at_first_feasible``: the search decides feasibility only and its first certified
-    point is returned as it is (:func:`feasible_design`); the errors are the same.
+    point is returned as it is (:func:`feasible_design`); the errors are the same (the same
+    proofs and families; the message without the "increase L" advice, whose linear program
+    at ``2 L`` a probe does not need).
     """
     tau_min = diagnose.smallest_tau(design.prob, design.unc, design.L, design.paper_l1)
     if tau_min >= 1:
-        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min)
+        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min,
+                                     hint=not stop_at_first_feasible)
     scale = 1.0 if gamma is None else 1.0 / (1.0 - gamma)    # the value compared is J/(1-gamma)
     search = TauSearch(design.solve, lambda t: design.numbers(t, gamma),
                        len(design.chain or SOLVER_CHAIN), scale)
@@ -430,7 +434,8 @@ def _optimise_tau(design, gamma, stop_at_first_feasible=False):
         if search.window.unsettled:
             raise diagnose.inconclusive(design, tau_min, search.window, sorted(evals),
                                         sorted(failures))
-        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=search.window)
+        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=search.window,
+                                     hint=not stop_at_first_feasible)
     searched = search.points[t_best]
     info = dict(tau_evaluations=sorted((t, v) for t, (v, _) in evals.items()), tau_min=tau_min,
                 tau_failures=sorted(failures), tau_search=dict(search.outcome))
