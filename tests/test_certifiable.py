@@ -238,7 +238,7 @@ def test_no_infeasibility_without_a_proof(monkeypatch, di_bracket):
     # Every relaxation R(a, b) fails to solve: nothing can prove the window empty, so the probe
     # just above the edge (every exact evaluation infeasible) must not claim infeasibility.
     prob, r = di_bracket
-    monkeypatch.setattr(search.TauSearch, "relax", lambda self, a, b, rtol=None: math.nan)
+    monkeypatch.setattr(search.TauSearch, "relax", lambda self, a, b, *args, **kw: math.nan)
     with pytest.raises(cl.SearchInconclusiveError):
         feasible_design(prob, L, cl.Uncertainty.uniform(r.eps_infeasible))
     out = cl.largest_certifiable_eps(prob, L, max_probes=2)

@@ -59,6 +59,7 @@ from .solver import ProvenInfeasible
 SEARCH_RTOL = 1e-3    # relative tolerance of the solves inside the tau search
 RELAX_RTOL = 1e-2     # ... and of the relaxations that settle the feasible window
 FEASIBLE_RTOL = 1e3   # ... and of every solve of a feasibility probe (any certified point)
+WHOLE_ROUNDS = 3      # cut rounds given to R(tau_min, 1), the feasibility probe's shortcut
 START = 0.3                   # first evaluation at tau_min + START (1 - tau_min)
 XTOL = 1e-4                   # resolution of the search, relative to 1 - tau_min
 PROBES = (0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.6, 0.85)
@@ -343,7 +344,7 @@ class TauSearch:
         lower = getattr(pt, "lower", pt.value)    # (a stand-in point may carry no lower bound)
         return pt.value * self.scale, pt.slope * self.scale, lower * self.scale
 
-    def relax(self, a, b, rtol=RELAX_RTOL):
+    def relax(self, a, b, rtol=RELAX_RTOL, max_rounds=None):
         """The relaxation ``R(a, b)`` (:func:`relaxed`), as :func:`locate_window` asks it.
 
         Parameters
@@ -352,6 +353,9 @@ class TauSearch:
         rtol : float
             Relative tolerance of its cut loop (only a proof of infeasibility is used; a
             certified point, at any tolerance, says the interval cannot be proven empty).
+        max_rounds : int or None
+            Cut rounds at most (default :func:`cslqr_lib.sls.loop.solve`'s); when they run
+            out, ``nan`` (nothing proven).
 
         Returns
         -------
@@ -359,7 +363,8 @@ class TauSearch:
             ``inf`` when proven infeasible, ``nan`` when every solver failed, else its value.
         """
         try:
-            pt = self.solve(relaxed(self.numbers(a), b), rtol=rtol)
+            kw = {} if max_rounds is None else dict(max_rounds=max_rounds)
+            pt = self.solve(relaxed(self.numbers(a), b), rtol=rtol, **kw)
         except ProvenInfeasible:
             self.n_solves += 1
             return math.inf
@@ -377,8 +382,9 @@ class TauSearch:
         With ``stop_at_first_feasible`` the same pieces decide feasibility only (a probe of
         :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`), every solve at
         :data:`FEASIBLE_RTOL` (any certified point will do) and without slopes: first the
-        relaxation ``R(tau_min, 1)`` of the whole window (proven infeasible, it proves (3.6)
-        infeasible for every ``tau`` at once, the usual case far above the edge); then the
+        relaxation ``R(tau_min, 1)`` of the whole window, given :data:`WHOLE_ROUNDS` cut rounds
+        (proven infeasible, it proves (3.6) infeasible for every ``tau`` at once, the usual
+        case far above the edge; not proven, it costs no more than those rounds); then the
         exact program at the start ``tau_min + START (1 - tau_min)``; if that is not
         certified, :func:`locate_window` on ``[tau_min, 1]`` cut at the start and at the
         :data:`PROBES` (not evaluated: their intervals are settled by relaxations first, one
@@ -424,7 +430,7 @@ class TauSearch:
             return self.measure(tau, rtol=FEASIBLE_RTOL, slope=False)
         self.outcome = dict(stop="infeasible", convex=True, lower_bound=math.nan)
         span = 1.0 - tau_min
-        if relax(tau_min, 1.0) == math.inf:
+        if self.relax(tau_min, 1.0, FEASIBLE_RTOL, WHOLE_ROUNDS) == math.inf:
             self.window = Window(proven_empty=[(tau_min, 1.0)], n_relaxations=1)
             return None
         t_first = tau_min + START * span
