@@ -18,7 +18,7 @@ import cslqr_lib.sls.certifiable as certifiable
 import cslqr_lib.sls.search as search
 from cslqr_lib.model import plants
 from cslqr_lib.sls.loop import FEAS_TOL
-from cslqr_lib.sls.synthesis import feasible_design
+from cslqr_lib.sls.certifiable import feasible_design
 
 L = 6
 

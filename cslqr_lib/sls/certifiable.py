@@ -17,7 +17,7 @@ What proves infeasibility, cheapest first:
 * :func:`cslqr_lib.sls.diagnose.smallest_tau` ``>= 1``: the linear program over the dynamics
   alone (3.4), nondecreasing in ``eps`` (a minimum of nondecreasing functions); its
   threshold is located first by bisection on the LP;
-* otherwise the probe itself, :func:`cslqr_lib.sls.synthesis.feasible_design`: its
+* otherwise the probe itself, :func:`feasible_design`: its
   :class:`cslqr_lib.InfeasibleError` carries the proof (``.proof``) and the binding family
   (``.family``), the same as :func:`cslqr_lib.synthesize` would raise (the relaxation
   ``R(tau_min, 1)`` of the whole window proven infeasible, or the window covered by intervals
@@ -33,7 +33,7 @@ What proves infeasibility, cheapest first:
   model error at all can be certified at this ``L`` from this ``x0``.
 
 What each probe establishes. The bisection needs one bit per ``eps``, so a probe is a
-feasibility probe (:func:`cslqr_lib.sls.synthesis.feasible_design`), the tau search of
+feasibility probe (:func:`feasible_design`), the tau search of
 :func:`cslqr_lib.synthesize` stopped at its first certified point: *certified* means a design
 of (3.6) at that ``eps`` whose certificate was checked (``l1 <= tau``, a certified
 ``gamma < 1``, the polytopes re-checked by numpy: :mod:`cslqr_lib.sls.loop`), at some ``tau``
@@ -60,7 +60,7 @@ from ..model.systems import Uncertainty
 from ..validation import (MAX_FIR_LENGTH, as_bool, as_nonneg, as_positive_int, as_real,
                           check_type)
 from .diagnose import smallest_tau
-from .synthesis import SynthesisResult, feasible_design, synthesize
+from .synthesis import Design, SynthesisResult, optimise_tau, synthesize
 
 RTOL = 0.04             # bracket: eps_infeasible <= (1 + RTOL) eps when proven
 LP_RTOL = 1e-3          # the threshold of smallest_tau = 1, this close
@@ -213,6 +213,47 @@ def l1_edge(prob, L, budget=None):
     return h, t
 
 
+def feasible_design(prob, L, uncertainty, sigma_eta=0.0):
+    """One probe of the bisection (module docstring): whether the robust FIR problem (3.6)
+    (``gamma`` and ``tau`` free) is feasible, by the tau search of :func:`synthesize` stopped at
+    its first certified point (:func:`cslqr_lib.sls.synthesis.optimise_tau` with
+    ``stop_at_first_feasible``), without the tight final solve.
+
+    Parameters
+    ----------
+    prob : ConstrainedLQR
+    L : int
+        FIR length, in ``[1, MAX_FIR_LENGTH]``.
+    uncertainty : Uncertainty
+        The model-error budget.
+    sigma_eta : float
+        Excitation of Section 5's learning controller (0: the controller of (3.6)).
+
+    Returns
+    -------
+    SynthesisResult
+        A certified design of (3.6) (``l1 <= tau``, a certified ``gamma < 1``: Theorem 3.1
+        applies) whose ``bound`` is not minimised over ``tau``
+        (``info["tau_search"]["stop"] == "first feasible"``).
+
+    Raises
+    ------
+    InfeasibleError
+        With ``proof`` and ``family``, as :func:`synthesize` raises it (the message without its
+        "increase L" advice).
+    SolverFailedError
+        (:class:`cslqr_lib.SearchInconclusiveError`) when neither a design nor a proof was
+        found.
+    """
+    check_type(prob, "prob", ConstrainedLQR)
+    check_type(uncertainty, "uncertainty", Uncertainty)
+    design = Design(prob, as_positive_int(L, "L", MAX_FIR_LENGTH), uncertainty,
+                    as_nonneg(sigma_eta, "sigma_eta"))
+    if design.program.bank is not None:
+        design.program.bank.clear()            # from the same cuts as a synthesis
+    return optimise_tau(design, None, stop_at_first_feasible=True)
+
+
 def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PROBES,
                             budget=None, optimise_probes=False, progress=None):
     """The largest uniform model error ``eps`` for which the robust FIR problem (3.6) of
@@ -353,4 +394,4 @@ def largest_certifiable_eps(prob, L, sigma_eta=0.0, rtol=RTOL, max_probes=MAX_PR
                           optimised=optimised, optimise_seconds=optimise_seconds)
 
 
-__all__ = ["CertifiableEps", "l1_edge", "largest_certifiable_eps"]
+__all__ = ["CertifiableEps", "feasible_design", "l1_edge", "largest_certifiable_eps"]

@@ -34,14 +34,8 @@ feasible ``tau`` is found, or every interval is proven empty (then infeasibility
 all of ``[tau_min, 1)``), or intervals shorter than the resolution remain unsettled (then
 nothing is claimed).
 
-The same search decides feasibility alone (``stop_at_first_feasible``, the probes of
-:func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`): it ends at the first certified
-point, and starts with ``R(tau_min, 1)``, whose proof of infeasibility settles the whole window
-in one program (the usual case far above the edge, where the probes would otherwise spend a
-dozen exact evaluations and as many relaxations); below that, the intervals between the
-:data:`PROBES` are settled by relaxations before any exact evaluation other than the start, and
-every cut loop stops at its first certified point (:data:`FEASIBLE_RTOL`). The proofs are the
-same.
+The same pieces decide feasibility alone, with the same proofs (:meth:`TauSearch.run` with
+``stop_at_first_feasible``, the probes of :func:`cslqr_lib.largest_certifiable_eps`).
 
 :class:`TauSearch` is the one closure both searches minimise: the exact program of one design at
 ``tau`` (a certified :class:`cslqr_lib.sls.loop.Point`, or ``inf`` when a solver proves it
@@ -49,6 +43,7 @@ infeasible or every solver fails) and its relaxation ``R(a, b)``, with the probe
 proof and the restart from a ``tau`` the window found, in that order.
 """
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -197,8 +192,7 @@ def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxati
     max_relaxations : int
         Budget of relaxations.
     cuts : sequence of float
-        More points splitting ``[tau_min, 1]`` at the start, not evaluated (the intervals
-        between them are settled by their relaxations first).
+        More points splitting ``[tau_min, 1]`` at the start (not evaluated).
 
     Returns
     -------
@@ -318,11 +312,8 @@ class TauSearch:
         Parameters
         ----------
         tau : float
-        rtol : float
-            Relative tolerance of the cut loop (:func:`cslqr_lib.sls.loop.solve`): every point
-            returned is certified whatever it is; a looser one stops the loop earlier.
-        slope : bool
-            Also the slope from the duals (``nan`` otherwise).
+        rtol, slope : float, bool
+            The cut loop's tolerance (its points are certified at any); the slope or ``nan``.
 
         Returns
         -------
@@ -350,12 +341,8 @@ class TauSearch:
         Parameters
         ----------
         a, b : float
-        rtol : float
-            Relative tolerance of its cut loop (only a proof of infeasibility is used; a
-            certified point, at any tolerance, says the interval cannot be proven empty).
-        max_rounds : int or None
-            Cut rounds at most (default :func:`cslqr_lib.sls.loop.solve`'s); when they run
-            out, ``nan`` (nothing proven).
+        rtol, max_rounds : float, int or None
+            Of its cut loop (only a proof is used; rounds run out: ``nan``, nothing proven).
 
         Returns
         -------
@@ -379,19 +366,12 @@ class TauSearch:
         when none is feasible, :func:`locate_window` over the whole window and, if it finds a
         feasible ``tau``, the search again from there.
 
-        With ``stop_at_first_feasible`` the same pieces decide feasibility only (a probe of
-        :func:`cslqr_lib.sls.certifiable.largest_certifiable_eps`), every solve at
-        :data:`FEASIBLE_RTOL` (any certified point will do) and without slopes: first the
-        relaxation ``R(tau_min, 1)`` of the whole window, given :data:`WHOLE_ROUNDS` cut rounds
-        (proven infeasible, it proves (3.6) infeasible for every ``tau`` at once, the usual
-        case far above the edge; not proven, it costs no more than those rounds); then the
-        exact program at the start ``tau_min + START (1 - tau_min)``; if that is not
-        certified, :func:`locate_window` on ``[tau_min, 1]`` cut at the start and at the
-        :data:`PROBES` (not evaluated: their intervals are settled by relaxations first, one
-        program each where they are empty, instead of an exact evaluation and a relaxation),
-        ending at the first certified ``tau`` it finds (no restart). What is returned proves
-        feasibility and nothing about optimality; ``None`` means the same as without the
-        option (:attr:`window`: proven empty or unsettled).
+        With ``stop_at_first_feasible``, feasibility only (solves at :data:`FEASIBLE_RTOL`, no
+        slopes): ``R(tau_min, 1)`` in :data:`WHOLE_ROUNDS` cut rounds (proven infeasible: every
+        ``tau`` at once, as usual far above the edge), the exact program at the start, then
+        :func:`locate_window` cut there and at the :data:`PROBES` (not evaluated: an empty
+        interval costs one relaxation, not that and an exact evaluation) to the first certified
+        ``tau`` (no restart): feasibility, not optimality; ``None`` means what it means without.
 
         Parameters
         ----------
@@ -423,24 +403,18 @@ class TauSearch:
 
     def _first_feasible(self, tau_min):
         """:meth:`run` with ``stop_at_first_feasible`` (its docstring)."""
-        def relax(a, b):
-            return self.relax(a, b, rtol=FEASIBLE_RTOL)
-
-        def feasible(tau):
-            return self.measure(tau, rtol=FEASIBLE_RTOL, slope=False)
-        self.outcome = dict(stop="infeasible", convex=True, lower_bound=math.nan)
-        span = 1.0 - tau_min
-        if self.relax(tau_min, 1.0, FEASIBLE_RTOL, WHOLE_ROUNDS) == math.inf:
-            self.window = Window(proven_empty=[(tau_min, 1.0)], n_relaxations=1)
-            return None
-        t_first = tau_min + START * span
-        evals = {t_first: feasible(t_first)}
-        if t_first not in self.points:
+        relax = functools.partial(self.relax, rtol=FEASIBLE_RTOL)
+        feasible = functools.partial(self.measure, rtol=FEASIBLE_RTOL, slope=False)
+        span, t, evals = 1.0 - tau_min, tau_min + START * (1.0 - tau_min), {}
+        if relax(tau_min, 1.0, max_rounds=WHOLE_ROUNDS) == math.inf:
+            self.window, t = Window(proven_empty=[(tau_min, 1.0)], n_relaxations=1), None
+        elif not math.isfinite(evals.setdefault(t, feasible(t))[0]):
             self.window = locate_window(feasible, relax, tau_min, evals,
                                         cuts=[tau_min + f * span for f in PROBES])
             self.window.n_relaxations += 1                      # R(tau_min, 1) above
-            t_first = self.window.tau
-        if t_first is not None:
-            self.outcome["stop"] = "first feasible"
-        self.evaluations = {t: v[:2] for t, v in evals.items()}
-        return t_first if t_first in self.points else None
+            t = self.window.tau
+        found = t in self.points
+        self.outcome = dict(stop="first feasible" if found else "infeasible", convex=True,
+                            lower_bound=math.nan)
+        self.evaluations = {k: v[:2] for k, v in evals.items()}
+        return t if found else None

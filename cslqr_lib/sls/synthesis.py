@@ -324,7 +324,10 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
     """
     L, gamma, tau, sigma_eta, paper_l1, solver = _validate_args(
         prob, L, uncertainty, gamma, tau, sigma_eta, paper_l1, solver)
-    design = _fresh_design(prob, L, uncertainty, sigma_eta, paper_l1, solver)
+    chain = None if solver is None else ((solver, {}),)
+    design = Design(prob, L, uncertainty, sigma_eta, paper_l1, chain=chain)
+    if design.program.bank is not None:
+        design.program.bank.clear()              # every synthesis starts from the same cuts
     if uncertainty is None:
         try:
             pt = design.solve(design.numbers())
@@ -341,85 +344,36 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
         except ProvenInfeasible:
             raise diagnose.infeasibility(design, tau=tau, gamma=gamma) from None
         return design.result(pt, tau, gamma, pt.n_solves)
-    return _optimise_tau(design, gamma)
+    return optimise_tau(design, gamma)
 
 
-def _fresh_design(prob, L, uncertainty, sigma_eta, paper_l1, solver):
-    """The :class:`Design` of validated arguments, its cut bank emptied (every synthesis
-    starts from the same cuts)."""
-    chain = None if solver is None else ((solver, {}),)
-    design = Design(prob, L, uncertainty, sigma_eta, paper_l1, chain=chain)
-    if design.program.bank is not None:
-        design.program.bank.clear()
-    return design
+def optimise_tau(design, gamma=None, stop_at_first_feasible=False):
+    """The outer minimisation (4.1) over ``tau`` (module docstring) by
+    :class:`cslqr_lib.sls.search.TauSearch`, then one tight solve at the chosen ``tau``.
 
-
-def feasible_design(prob, L, uncertainty, sigma_eta=0.0, paper_l1=False, solver=None):
-    """Whether the robust FIR problem (3.6) (``gamma`` and ``tau`` free) is feasible: a
-    certified design at *some* ``tau``, or the proof that there is none. The same search as
-    :func:`synthesize` (:meth:`cslqr_lib.sls.search.TauSearch.run` with
-    ``stop_at_first_feasible``), ended at its first certified point and without the tight
-    solve; the proofs of infeasibility are :func:`synthesize`'s (the L1 family by
-    :func:`smallest_tau`, the window by relaxations ``R(a, b)``).
+    The result is the best certified point evaluated, or the tight solve when better (near the
+    edge it can end at its round limit above the loose one): never worse than any ``tau``
+    evaluated; ``info["tau_search"]`` says what is guaranteed
+    (:func:`cslqr_lib.sls.search.minimise_over_tau`), ``info["tau_failures"]`` where every
+    solver failed (window edges to the search: certified, maybe not the minimiser). With no
+    probe feasible, :func:`cslqr_lib.sls.search.locate_window` settles the window (a ``tau``
+    found restarts the search): :class:`cslqr_lib.InfeasibleError` only when every interval
+    is proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some are unsettled.
 
     Parameters
     ----------
-    prob, L, sigma_eta, paper_l1, solver
-        As for :func:`synthesize`.
-    uncertainty : Uncertainty
-        The model-error budget (required: the nominal problem has no ``tau`` to search).
+    design : Design
+        A robust design (``design.unc`` given).
+    gamma : float or None
+        Fixed H-infinity level, or ``None`` (free).
+    stop_at_first_feasible : bool
+        Feasibility only: the first certified point as it is (the probes of
+        :func:`cslqr_lib.largest_certifiable_eps`); the same errors and proofs (the message
+        without the "increase L" advice, a linear program at ``2 L``).
 
     Returns
     -------
     SynthesisResult
-        A certified design of (3.6): ``l1 <= tau`` and ``gamma < 1`` hold (Theorem 3.1
-        applies), but ``bound`` is not minimised over ``tau`` (``info["tau_search"]["stop"]
-        == "first feasible"``; :func:`synthesize` gives the optimised design).
-
-    Raises
-    ------
-    TypeError, ValueError
-        For bad arguments, before any solve.
-    InfeasibleError
-        With ``proof`` and ``family``, as :func:`synthesize` raises it (its message without
-        the "increase L" advice: that costs a linear program at ``2 L``).
-    SolverFailedError
-        (:class:`cslqr_lib.SearchInconclusiveError`) when neither a design nor a proof was
-        found.
-    """
-    check_type(uncertainty, "uncertainty", Uncertainty)
-    L, _, _, sigma_eta, paper_l1, solver = _validate_args(
-        prob, L, uncertainty, None, None, sigma_eta, paper_l1, solver)
-    design = _fresh_design(prob, L, uncertainty, sigma_eta, paper_l1, solver)
-    return _optimise_tau(design, None, stop_at_first_feasible=True)
-
-
-def _optimise_tau(design, gamma, stop_at_first_feasible=False):
-    """The outer minimisation (4.1) over ``tau`` at free (or fixed) gamma (module docstring), by
-    :class:`cslqr_lib.sls.search.TauSearch`, then one tight solve at the chosen ``tau``.
-
-    The design returned is the best certified point the search evaluated, or the tight solve at
-    that ``tau`` when it is better (the tight solve can end at its round limit above the loose
-    one near the edge of the window, where ``gamma`` is close to 1): never worse than any
-    ``tau`` evaluated. ``info["tau_search"]`` says how the search ended and so what is
-    guaranteed (:func:`cslqr_lib.sls.search.minimise_over_tau`: a global optimum to ``ftol``
-    when the value is convex on the window, which is checked on the evaluated points, not
-    proven; otherwise an optimum at the search's resolution).
-
-    A ``tau`` at which every solver fails is treated by the search like an infeasible one: an
-    edge of the window it explores. The answer is then certified but may not be the
-    minimiser; ``info["tau_failures"]`` lists those points.
-
-    When no probe is feasible, :func:`cslqr_lib.sls.search.locate_window` settles the window
-    with relaxations (inside :meth:`TauSearch.run`): a feasible ``tau`` found there restarts
-    the search;
-    :class:`cslqr_lib.InfeasibleError` is raised only when every interval of ``[tau_min, 1]`` is
-    proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some could not be settled.
-
-    ``stop_at_first_feasible``: the search decides feasibility only and its first certified
-    point is returned as it is (:func:`feasible_design`); the errors are the same (the same
-    proofs and families; the message without the "increase L" advice, whose linear program
-    at ``2 L`` a probe does not need).
     """
     tau_min = diagnose.smallest_tau(design.prob, design.unc, design.L, design.paper_l1)
     if tau_min >= 1:
@@ -463,4 +417,4 @@ def _optimise_tau(design, gamma, stop_at_first_feasible=False):
     return res
 
 
-__all__ = ["Design", "SynthesisResult", "feasible_design", "smallest_tau", "synthesize"]
+__all__ = ["Design", "SynthesisResult", "optimise_tau", "smallest_tau", "synthesize"]
