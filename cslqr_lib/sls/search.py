@@ -34,12 +34,16 @@ feasible ``tau`` is found, or every interval is proven empty (then infeasibility
 all of ``[tau_min, 1)``), or intervals shorter than the resolution remain unsettled (then
 nothing is claimed).
 
+The same pieces decide feasibility alone, with the same proofs (:meth:`TauSearch.run` with
+``stop_at_first_feasible``, the probes of :func:`cslqr_lib.largest_certifiable_eps`).
+
 :class:`TauSearch` is the one closure both searches minimise: the exact program of one design at
 ``tau`` (a certified :class:`cslqr_lib.sls.loop.Point`, or ``inf`` when a solver proves it
 infeasible or every solver fails) and its relaxation ``R(a, b)``, with the probes, the window
 proof and the restart from a ``tau`` the window found, in that order.
 """
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -49,6 +53,8 @@ from .solver import ProvenInfeasible
 
 SEARCH_RTOL = 1e-3    # relative tolerance of the solves inside the tau search
 RELAX_RTOL = 1e-2     # ... and of the relaxations that settle the feasible window
+FEASIBLE_RTOL = 1e3   # ... and of every solve of a feasibility probe (any certified point)
+WHOLE_ROUNDS = 3      # cut rounds given to R(tau_min, 1), the feasibility probe's shortcut
 START = 0.3                   # first evaluation at tau_min + START (1 - tau_min)
 XTOL = 1e-4                   # resolution of the search, relative to 1 - tau_min
 PROBES = (0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.6, 0.85)
@@ -166,7 +172,8 @@ class Window:
     n_relaxations: int = 0
 
 
-def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxations=60):
+def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxations=60,
+                  cuts=()):
     """Find a feasible ``tau`` in ``[tau_min, 1]``, or prove there is none (module docstring).
 
     Parameters
@@ -184,13 +191,15 @@ def locate_window(evaluate, relax, tau_min, known, resolution=1e-5, max_relaxati
         Intervals shorter than ``resolution (1 - tau_min)`` are not split further.
     max_relaxations : int
         Budget of relaxations.
+    cuts : sequence of float
+        More points splitting ``[tau_min, 1]`` at the start (not evaluated).
 
     Returns
     -------
     Window
     """
     span = 1.0 - tau_min
-    cuts = sorted({tau_min, 1.0, *(t for t in known if tau_min < t < 1.0)})
+    cuts = sorted({tau_min, 1.0, *(t for t in (*known, *cuts) if tau_min < t < 1.0)})
     queue = list(zip(cuts[:-1], cuts[1:]))
     out = Window()
     while queue:
@@ -297,12 +306,14 @@ class TauSearch:
         """
         return self.measure(tau)[:2]
 
-    def measure(self, tau):
+    def measure(self, tau, rtol=SEARCH_RTOL, slope=True):
         """:meth:`evaluate` with the lower bound the search's model uses.
 
         Parameters
         ----------
         tau : float
+        rtol, slope : float, bool
+            The cut loop's tolerance (its points are certified at any); the slope or ``nan``.
 
         Returns
         -------
@@ -311,7 +322,7 @@ class TauSearch:
             ``value``; ``(inf, nan, inf)`` when proven infeasible or every solver failed.
         """
         try:
-            pt = self.solve(self.numbers(tau), rtol=SEARCH_RTOL, slope=True)
+            pt = self.solve(self.numbers(tau), rtol=rtol, slope=slope)
         except ProvenInfeasible:
             self.n_solves += 1
             return math.inf, math.nan, math.inf
@@ -324,12 +335,14 @@ class TauSearch:
         lower = getattr(pt, "lower", pt.value)    # (a stand-in point may carry no lower bound)
         return pt.value * self.scale, pt.slope * self.scale, lower * self.scale
 
-    def relax(self, a, b):
+    def relax(self, a, b, rtol=RELAX_RTOL, max_rounds=None):
         """The relaxation ``R(a, b)`` (:func:`relaxed`), as :func:`locate_window` asks it.
 
         Parameters
         ----------
         a, b : float
+        rtol, max_rounds : float, int or None
+            Of its cut loop (only a proof is used; rounds run out: ``nan``, nothing proven).
 
         Returns
         -------
@@ -337,7 +350,8 @@ class TauSearch:
             ``inf`` when proven infeasible, ``nan`` when every solver failed, else its value.
         """
         try:
-            pt = self.solve(relaxed(self.numbers(a), b), rtol=RELAX_RTOL)
+            kw = {} if max_rounds is None else dict(max_rounds=max_rounds)
+            pt = self.solve(relaxed(self.numbers(a), b), rtol=rtol, **kw)
         except ProvenInfeasible:
             self.n_solves += 1
             return math.inf
@@ -347,10 +361,17 @@ class TauSearch:
         self.n_solves += pt.n_solves
         return pt.value
 
-    def run(self, tau_min, ftol=1e-4):
+    def run(self, tau_min, ftol=1e-4, stop_at_first_feasible=False):
         """Minimise over ``tau in [tau_min, 1)``: :func:`minimise_over_tau` from the probes;
         when none is feasible, :func:`locate_window` over the whole window and, if it finds a
         feasible ``tau``, the search again from there.
+
+        With ``stop_at_first_feasible``, feasibility only (solves at :data:`FEASIBLE_RTOL`, no
+        slopes): ``R(tau_min, 1)`` in :data:`WHOLE_ROUNDS` cut rounds (proven infeasible: every
+        ``tau`` at once, as usual far above the edge), the exact program at the start, then
+        :func:`locate_window` cut there and at the :data:`PROBES` (not evaluated: an empty
+        interval costs one relaxation, not that and an exact evaluation) to the first certified
+        ``tau`` (no restart): feasibility, not optimality; ``None`` means what it means without.
 
         Parameters
         ----------
@@ -358,13 +379,18 @@ class TauSearch:
             The smallest achievable L1 term (``< 1``).
         ftol : float
             As for :func:`minimise_over_tau`.
+        stop_at_first_feasible : bool
+            Decide feasibility instead of minimising (above).
 
         Returns
         -------
         float or None
-            The best feasible ``tau`` (a key of :attr:`points`), ``None`` when none was found
-            (then :attr:`window` says whether infeasibility is proven).
+            The best feasible ``tau`` (a key of :attr:`points`; with ``stop_at_first_feasible``
+            the first one certified), ``None`` when none was found (then :attr:`window` says
+            whether infeasibility is proven).
         """
+        if stop_at_first_feasible:
+            return self._first_feasible(tau_min)
         t_best, evals = minimise_over_tau(self.measure, tau_min, ftol=ftol, outcome=self.outcome)
         if t_best not in self.points:         # no probe was feasible: settle the whole window
             self.window = locate_window(self.measure, self.relax, tau_min, evals)
@@ -374,3 +400,21 @@ class TauSearch:
                                                   max_evals=len(evals) + 24, outcome=self.outcome)
         self.evaluations = {t: v[:2] for t, v in evals.items()}
         return t_best if t_best in self.points else None
+
+    def _first_feasible(self, tau_min):
+        """:meth:`run` with ``stop_at_first_feasible`` (its docstring)."""
+        relax = functools.partial(self.relax, rtol=FEASIBLE_RTOL)
+        feasible = functools.partial(self.measure, rtol=FEASIBLE_RTOL, slope=False)
+        span, t, evals = 1.0 - tau_min, tau_min + START * (1.0 - tau_min), {}
+        if relax(tau_min, 1.0, max_rounds=WHOLE_ROUNDS) == math.inf:
+            self.window, t = Window(proven_empty=[(tau_min, 1.0)], n_relaxations=1), None
+        elif not math.isfinite(evals.setdefault(t, feasible(t))[0]):
+            self.window = locate_window(feasible, relax, tau_min, evals,
+                                        cuts=[tau_min + f * span for f in PROBES])
+            self.window.n_relaxations += 1                      # R(tau_min, 1) above
+            t = self.window.tau
+        found = t in self.points
+        self.outcome = dict(stop="first feasible" if found else "infeasible", convex=True,
+                            lower_bound=math.nan)
+        self.evaluations = {k: v[:2] for k, v in evals.items()}
+        return t if found else None

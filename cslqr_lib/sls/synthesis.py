@@ -344,45 +344,57 @@ def synthesize(prob, L, uncertainty=None, gamma=None, tau=None, sigma_eta=0.0,
         except ProvenInfeasible:
             raise diagnose.infeasibility(design, tau=tau, gamma=gamma) from None
         return design.result(pt, tau, gamma, pt.n_solves)
-    return _optimise_tau(design, gamma)
+    return optimise_tau(design, gamma)
 
 
-def _optimise_tau(design, gamma):
-    """The outer minimisation (4.1) over ``tau`` at free (or fixed) gamma (module docstring), by
+def optimise_tau(design, gamma=None, stop_at_first_feasible=False):
+    """The outer minimisation (4.1) over ``tau`` (module docstring) by
     :class:`cslqr_lib.sls.search.TauSearch`, then one tight solve at the chosen ``tau``.
 
-    The design returned is the best certified point the search evaluated, or the tight solve at
-    that ``tau`` when it is better (the tight solve can end at its round limit above the loose
-    one near the edge of the window, where ``gamma`` is close to 1): never worse than any
-    ``tau`` evaluated. ``info["tau_search"]`` says how the search ended and so what is
-    guaranteed (:func:`cslqr_lib.sls.search.minimise_over_tau`: a global optimum to ``ftol``
-    when the value is convex on the window, which is checked on the evaluated points, not
-    proven; otherwise an optimum at the search's resolution).
+    The result is the best certified point evaluated, or the tight solve when better (near the
+    edge it can end at its round limit above the loose one): never worse than any ``tau``
+    evaluated; ``info["tau_search"]`` says what is guaranteed
+    (:func:`cslqr_lib.sls.search.minimise_over_tau`), ``info["tau_failures"]`` where every
+    solver failed (window edges to the search: certified, maybe not the minimiser). With no
+    probe feasible, :func:`cslqr_lib.sls.search.locate_window` settles the window (a ``tau``
+    found restarts the search): :class:`cslqr_lib.InfeasibleError` only when every interval
+    is proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some are unsettled.
 
-    A ``tau`` at which every solver fails is treated by the search like an infeasible one: an
-    edge of the window it explores. The answer is then certified but may not be the
-    minimiser; ``info["tau_failures"]`` lists those points.
+    Parameters
+    ----------
+    design : Design
+        A robust design (``design.unc`` given).
+    gamma : float or None
+        Fixed H-infinity level, or ``None`` (free).
+    stop_at_first_feasible : bool
+        Feasibility only: the first certified point as it is (the probes of
+        :func:`cslqr_lib.largest_certifiable_eps`); the same errors and proofs (the message
+        without the "increase L" advice, a linear program at ``2 L``).
 
-    When no probe is feasible, :func:`cslqr_lib.sls.search.locate_window` settles the window
-    with relaxations (inside :meth:`TauSearch.run`): a feasible ``tau`` found there restarts
-    the search;
-    :class:`cslqr_lib.InfeasibleError` is raised only when every interval of ``[tau_min, 1]`` is
-    proven empty, :class:`cslqr_lib.SearchInconclusiveError` when some could not be settled.
+    Returns
+    -------
+    SynthesisResult
     """
     tau_min = diagnose.smallest_tau(design.prob, design.unc, design.L, design.paper_l1)
     if tau_min >= 1:
-        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min)
+        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min,
+                                     hint=not stop_at_first_feasible)
     scale = 1.0 if gamma is None else 1.0 / (1.0 - gamma)    # the value compared is J/(1-gamma)
     search = TauSearch(design.solve, lambda t: design.numbers(t, gamma),
                        len(design.chain or SOLVER_CHAIN), scale)
-    t_best = search.run(tau_min)
+    t_best = search.run(tau_min, stop_at_first_feasible=stop_at_first_feasible)
     evals, failures = search.evaluations, search.failures
     if t_best is None:
         if search.window.unsettled:
             raise diagnose.inconclusive(design, tau_min, search.window, sorted(evals),
                                         sorted(failures))
-        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=search.window)
+        raise diagnose.infeasibility(design, gamma=gamma, tau_min=tau_min, window=search.window,
+                                     hint=not stop_at_first_feasible)
     searched = search.points[t_best]
+    info = dict(tau_evaluations=sorted((t, v) for t, (v, _) in evals.items()), tau_min=tau_min,
+                tau_failures=sorted(failures), tau_search=dict(search.outcome))
+    if stop_at_first_feasible:
+        return design.result(searched, t_best, gamma, search.n_solves, info)
     try:
         pt = design.solve(design.numbers(t_best, gamma), rtol=FINAL_RTOL)
         search.n_solves += pt.n_solves
@@ -393,8 +405,7 @@ def _optimise_tau(design, gamma):
         pt = searched
     if pt.value > searched.value:        # the tight solve ended at its round limit above the
         pt = dataclasses.replace(searched, lower=max(searched.lower, pt.lower))   # loose one
-    info = dict(tau_evaluations=sorted((t, v) for t, (v, _) in evals.items()), tau_min=tau_min,
-                tau_failures=sorted(failures), tau_search=dict(search.outcome))
+    info["tau_failures"] = sorted(failures)
     res = design.result(pt, t_best, gamma, search.n_solves, info)
     res.info["relative_gap"] = res.bound / res.lower - 1 if res.lower > 0 else math.nan
     if res.info["relative_gap"] > GAP_WARN:
@@ -406,4 +417,4 @@ def _optimise_tau(design, gamma):
     return res
 
 
-__all__ = ["Design", "SynthesisResult", "smallest_tau", "synthesize"]
+__all__ = ["Design", "SynthesisResult", "optimise_tau", "smallest_tau", "synthesize"]
