@@ -31,3 +31,14 @@ def test_graft_keeps_the_prose_and_takes_the_outputs(tmp_path):
     assert code["metadata"]["mystnb"]["image"]["alt"] == "new alt text"
     assert code["outputs"] == out and code["execution_count"] == 3
     assert nb["metadata"]["widgets"] == state
+
+
+def test_hidden_files_of_an_executed_folder_are_not_staged(tmp_path):
+    """nbmake run with the executed folder as its rootdir leaves .pytest_cache/README.md there;
+    staged, it is a page outside every toctree and fails the -W build."""
+    (tmp_path / ".pytest_cache").mkdir()
+    (tmp_path / ".pytest_cache" / "README.md").write_text("cache", encoding="utf-8")
+    (tmp_path / "00_overview.ipynb").write_text("{}", encoding="utf-8")
+    staged = {str(p) for p in build_book._wanted(tmp_path)}
+    assert "notebooks/00_overview.ipynb" in staged
+    assert not any(".pytest_cache" in p for p in staged)
