@@ -15,7 +15,7 @@ import pytest
 
 import cslqr_lib as cl
 from cslqr_lib import figures
-from cslqr_lib.figures import fig2c
+from cslqr_lib.figures import fig2c, style
 from cslqr_lib.model import section6 as setting
 
 matplotlib.use("Agg")
@@ -149,7 +149,7 @@ def test_figures_are_readable(panels, name):
     for ax in axes:
         assert ax.get_xlabel() and ax.get_ylabel()
         assert ax.get_legend() is not None
-    texts = " ".join(t.get_text() for t in fig.texts)
+    texts = " ".join(" ".join(t.get_text().split()) for t in fig.texts)   # wrapped lines joined
     assert "Q=R=I" in texts and "not stated in the paper" in texts
     title = (fig._suptitle.get_text() if fig._suptitle else "") + axes[0].get_title()
     assert title.startswith("Fig. " + name[3:5])
@@ -166,3 +166,17 @@ def test_written_files(panels, tmp_path):
     assert rows[0] == ["T", "median", "q25", "q75"]
     assert len(rows) == 1 + len(panels["fig2a"]["T"])
     assert float(rows[1][1]) == pytest.approx(panels["fig2a"]["median"][0], rel=1e-8)
+
+
+def test_caption_wraps_between_formulas_within_the_width():
+    text = setting.CAPTION + r"; a formula with spaces $x_0=(-6, 0)$ and $|x_0|_\infty > r_T$ stays whole"
+    for width in (20, 40, 80, 400):
+        lines = style.wrap(text, width).split("\n")
+        assert " ".join(lines) == " ".join(text.split())             # only spaces became breaks
+        assert all(line.count("$") % 2 == 0 for line in lines)       # no formula split
+        longest = max(style.shown_length(w) for w in style.words(text))
+        assert all(style.shown_length(line) <= max(width, longest) for line in lines)
+        assert all(style.shown_length(a + " " + style.words(b)[0]) > width
+                   for a, b in zip(lines, lines[1:]))                 # each line as full as fits
+    assert "$x_0=(-6, 0)$" in style.words(text)
+    assert style.shown_length(r"$|x|_\infty\leq 8$") == 7                  # |x|∞≤8

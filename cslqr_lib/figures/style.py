@@ -1,5 +1,6 @@
 """Shared drawing helpers: constraint lines, the settings caption, saving."""
 import csv
+import re
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -25,8 +26,71 @@ def new_figure(ncols=1, figsize=(9.5, 4.0)):
     return fig, axes
 
 
-def caption(fig, text):
-    """One line under the axes stating the settings.
+# Average width of a character of the caption's font, in ems (DejaVu Sans, the default).
+EM_PER_CHAR = 0.55
+
+
+def shown_length(word):
+    """How many characters ``word`` shows once drawn, roughly: a mathtext command such as
+    ``\\infty`` or ``\\leq`` shows one, ``$``, braces, ``_`` and ``^`` none.
+
+    Parameters
+    ----------
+    word : str
+        Plain text, mathtext (``$...$``) or both.
+
+    Returns
+    -------
+    int
+    """
+    return len(re.sub(r"\\[A-Za-z]+", "x", re.sub(r"[${}_^]", "", word)))
+
+
+def words(text):
+    """The words of ``text``: runs between spaces, where a formula ``$...$`` with spaces
+    inside counts as part of one word.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    list of str
+    """
+    return re.findall(r"(?:\$[^$]*\$|\S)+", text)
+
+
+def wrap(text, width):
+    """``text`` broken into lines of at most about ``width`` shown characters, at spaces
+    outside ``$...$`` (a formula stays on one line).
+
+    Matplotlib's own ``wrap=True`` measures every growing prefix of a line, parsing each
+    prefix's mathtext afresh: about 1 s per caption. Counting characters costs nothing.
+
+    Parameters
+    ----------
+    text : str
+        One paragraph.
+    width : int
+        Shown characters per line (:func:`shown_length`).
+
+    Returns
+    -------
+    str
+        The lines joined by newlines.
+    """
+    lines, line = [], []
+    for word in words(text):
+        if line and shown_length(" ".join(line + [word])) > width:
+            lines.append(" ".join(line))
+            line = []
+        line.append(word)
+    return "\n".join(lines + [" ".join(line)])
+
+
+def caption(fig, text, fontsize=8):
+    """The settings under the axes, centred, wrapped to the figure's width.
 
     Parameters
     ----------
@@ -34,8 +98,11 @@ def caption(fig, text):
         The figure.
     text : str
         The caption.
+    fontsize : float
+        In points.
     """
-    fig.text(0.5, -0.01, text, ha="center", va="top", fontsize=8, wrap=True)
+    width = int(fig.get_figwidth() * 72 / (fontsize * EM_PER_CHAR))
+    fig.text(0.5, -0.01, wrap(text, width), ha="center", va="top", fontsize=fontsize)
 
 
 def box(ax, radius, label=None, **kw):
