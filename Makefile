@@ -46,13 +46,19 @@ NB_LOG    := test-artifacts/notebooks.log
 AFTER_NB  := tests/browser/test_book.py tests/test_book_claims.py
 XDIST     ?= -n 3
 NB_XDIST  ?= -n 2
+# One BLAS/OpenMP thread per process: the test processes already keep both cores busy, and
+# the matrices are small, so a second BLAS thread in each only waits (OpenBLAS spins while it
+# waits): about a tenth more CPU time for the same work. Results do not depend on it (the
+# suite passes with 1 and with 2 threads, under several OpenBLAS core types). ONE_THREAD= (empty)
+# gives the libraries' defaults back.
+ONE_THREAD ?= OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 # Notebook 06 first (it fills the figure cache that the command-line tests then load instead of
 # computing the same panels again), then the longest; the rest in order (pytest drops repeats).
 NB_FIRST  := 06_ 08_ 02_ 04_
 NB_FILES  := $(patsubst notebooks/%,$(NB_RUN)/%,$(foreach p,$(NB_FIRST),$(wildcard notebooks/$(p)*.ipynb)) $(wildcard notebooks/*.ipynb))
 test: venv
 	rm -rf $(NB_RUN) && mkdir -p $(NB_RUN) && cp notebooks/*.ipynb $(NB_RUN)/
-	@export CSLQR_FAST=1 MPLBACKEND=Agg CSLQR_NOTEBOOKS_EXECUTED=$(NB_RUN); \
+	@export CSLQR_FAST=1 MPLBACKEND=Agg CSLQR_NOTEBOOKS_EXECUTED=$(NB_RUN) $(ONE_THREAD); \
 	( $(PY) -m pytest -q $(NB_XDIST) --nbmake --nbmake-timeout=300 --overwrite $(NB_FILES); nb=$$?; \
 	  $(PY) -m pytest -q $(AFTER_NB); after=$$?; exit $$(( nb || after )) ) > $(NB_LOG) 2>&1 & \
 	notebooks=$$!; \
