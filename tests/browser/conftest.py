@@ -1,7 +1,8 @@
 """Fixtures for the browser tests (conventions in README.md beside this file).
 
-One throwaway JupyterLab server and one headless Debian Chromium serve the whole session, and one
-Lab page in it (JupyterLab's front end loads once, about 5 s of CPU); each widget notebook opens
+One headless Debian Chromium serves the whole session; one throwaway JupyterLab server and one
+Lab page in it serve test_widgets.py (JupyterLab's front end loads once, about 5 s of CPU, and
+both stop when that file ends); each widget notebook opens
 in a tab of that page, Run-All'ed once, shared by that notebook's tests, and is closed with its
 kernel when they end (the copy served holds only its code cells tagged ``widget``:
 notebook_slice.py).
@@ -98,7 +99,10 @@ def _stop(proc):
             continue
 
 
-@pytest.fixture(scope="session")
+# The Lab server and its page are module-scoped: only test_widgets.py uses them, and its xdist
+# worker goes on to other files afterwards; an idle Lab page costs about 2 CPU-s a minute
+# (measured), which a session scope kept paying until the worker ended.
+@pytest.fixture(scope="module")
 def lab_server(tmp_path_factory, browser_context):
     """JupyterLab on 127.0.0.1 serving copies of the widget notebooks; yields .url and .log."""
     base = tmp_path_factory.mktemp("jupyterlab")
@@ -143,9 +147,9 @@ def lab_server(tmp_path_factory, browser_context):
         _stop(proc)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def lab_page(browser_context, lab_server):
-    """One JupyterLab page for the session (?reset: no tabs restored from an earlier session),
+    """One JupyterLab page for the module (?reset: no tabs restored from an earlier session),
     ready when the app has restored its layout; each LabNotebook opens a tab in it."""
     page = browser_context.new_page()
     page.goto(f"{lab_server.url}/lab?reset")
