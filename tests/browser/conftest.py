@@ -37,6 +37,11 @@ RUN_ALL_MS = 300_000  # Run All of a real notebook under CSLQR_FAST=1, same budg
 SCREENSHOT_DIR = Path(os.environ.get("CSLQR_SCREENSHOT_DIR",
                                      REPO / "test-artifacts" / "screenshots")).resolve()
 SCREENSHOTS = []      # paths saved this session, listed in the terminal summary
+_NO_MOTION = """document.addEventListener('DOMContentLoaded', () => {
+  const style = document.createElement('style');
+  style.textContent = '*, *::before, *::after { animation: none !important; transition: none !important; }';
+  document.head.appendChild(style);
+});"""
 
 
 def _missing_browser():
@@ -63,7 +68,12 @@ def browser_context(tmp_path_factory):
     with sync_playwright() as pw:
         context = pw.chromium.launch_persistent_context(
             str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM,
-            headless=True, args=CHROMIUM_ARGS, viewport={"width": 1280, "height": 900})
+            headless=True, args=CHROMIUM_ARGS, viewport={"width": 1280, "height": 900},
+            reduced_motion="reduce")
+        # No CSS animation or transition on any page: headless Chromium draws every frame of
+        # Lab's busy indicators while a kernel computes, and the tests read the DOM, not motion
+        # (the widget and Voila tests: 81 -> 68 CPU-s of Chromium, measured).
+        context.add_init_script(_NO_MOTION)
         context.set_default_timeout(EXPECT_MS)
         yield context
         context.close()
