@@ -101,7 +101,16 @@ class CutClarabel(_WithCuts, CLARABEL):
     ----------
     rows : callable
         The program's row supplier (:meth:`cslqr_lib.sls.program.Program.cut_rows`).
+
+    Attributes
+    ----------
+    gap : float
+        ``|primal - dual objective|`` of the last answer (``nan`` before one): what the primal
+        objective of an ``optimal_inaccurate`` answer may exceed the optimum by, to the
+        answer's dual feasibility (:mod:`cslqr_lib.sls.solver`, "Inaccurate answers").
     """
+
+    gap = float("nan")
 
     def name(self):
         return "CSLQR_CLARABEL"
@@ -120,6 +129,7 @@ class CutClarabel(_WithCuts, CLARABEL):
         -------
         cvxpy Solution
         """
+        self.gap = abs(float(solution.obj_val) - float(solution.obj_val_dual))
         sol = types.SimpleNamespace(status=solution.status, x=solution.x,
                                     z=self._strip(solution.z), s=self._strip(solution.s),
                                     obj_val=solution.obj_val, solve_time=solution.solve_time,

@@ -127,6 +127,17 @@ def _slope(prog, s):
     return total
 
 
+def _relaxation_value(prog, used):
+    """The cut relaxation's optimal value after a solve by entry ``used``, as a lower bound:
+    the objective, lowered by the solver's duality gap when the answer was accepted with an
+    ``optimal_inaccurate`` status (:mod:`cslqr_lib.sls.solver`, "Inaccurate answers")."""
+    value = float(prog.problem.value)
+    if prog.problem.status == "optimal_inaccurate":
+        gap = getattr(prog.solvers.get(used), "gap", math.nan)
+        value = value - gap if math.isfinite(gap) else -math.inf
+    return value
+
+
 def near_infeasibility_check(prog, chain=None, slack=None):
     """The ``near_infeasible`` check of :func:`cslqr_lib.sls.solver.solve` for ``prog`` at the
     numbers loaded now: the same program (with the cuts it holds) with every right-hand side
@@ -256,17 +267,17 @@ def solve(prog, numbers, check=None, rtol=1e-4, max_rounds=25, chain=None, slope
     best = None
     try:
         for n_solves in range(1, max_rounds + 1):
-            solver.solve(prog.problem, accept, chain, instances=prog.solvers,
-                         near_infeasible=near)
+            used = solver.solve(prog.problem, accept, chain, instances=prog.solvers,
+                                near_infeasible=near, accept_inaccurate=True)
             phi_x, phi_u, V, s = found["pt"]
             G = stack_taps(phi_x, phi_u, eA2, eB2)
             lower_h, hinf, w_peak = hinf_bounds(G, rtol=CERT_RTOL)
             vnorm = float(np.linalg.norm(V, 2)) if st.tail else 0.0
             gamma = math.sqrt(2) * hinf + vnorm
             cost = _cost(numbers, phi_x, phi_u)
-            relaxed = float(prog.problem.value)
-            if st.objective == "excitation":
-                value, done = relaxed, gamma <= numbers.level
+            relaxed = _relaxation_value(prog, used)
+            if st.objective == "excitation":          # the point's own t (the relaxation's)
+                value, done = float(prog.problem.value), gamma <= numbers.level
             elif fixed:
                 value, done = cost, gamma <= numbers.level
             else:

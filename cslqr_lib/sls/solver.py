@@ -26,6 +26,20 @@ the chain stops with :class:`NearInfeasible`, a :class:`cslqr_lib.SolverFailedEr
 never a proof: the original may still be feasible, and no caller treats it as infeasible),
 unless the program *loosened* by as much is proven infeasible too, which proves the original
 infeasible (:class:`ProvenInfeasible`, as any proof stops the chain).
+
+Inaccurate answers. An interior-point solver can end ``optimal_inaccurate`` on a program it
+has in fact solved: on the 12-state quadrotor at ``L = 20`` (:func:`cslqr_lib.model.plants.quadrotor`,
+about 17000 variables and a 24 x 24 semidefinite cone for ``||V||_2``) Clarabel stalls at a
+relative duality gap of 3e-7 against its tolerance 1e-8 (residuals 1e-11), reports
+``AlmostSolved``, and every entry of the chain does the same (35 CPU s each) before the
+near-infeasibility check (two more) and SCS at 1e-9 (many minutes). A caller whose ``accept``
+certifies the point on its own (the cut loop of :mod:`cslqr_lib.sls.loop`: the dynamics
+re-imposed exactly, every polytope and L1 row re-checked in numpy, the H-infinity term bounded
+by a certified bracket) passes ``accept_inaccurate=True``: then such an answer of an
+interior-point entry goes to ``accept`` like an optimal one and is returned when it passes. The
+point's feasibility never rested on the status word; only the relaxation's optimal value, used
+as a lower bound, does, and the cut loop then lowers it by the solver's own duality gap
+(:attr:`cslqr_lib.sls.cutsolvers.CutClarabel.gap`). Nothing changes for proofs of infeasibility (status ``infeasible`` only).
 """
 import warnings
 from dataclasses import dataclass
@@ -183,7 +197,8 @@ class ProvenInfeasible(InfeasibleError):
         super().__init__(message, family, proof=f"a solver's certificate ({message})")
 
 
-def solve(problem, accept=None, chain=None, instances=None, near_infeasible=None):
+def solve(problem, accept=None, chain=None, instances=None, near_infeasible=None,
+          accept_inaccurate=False):
     """Solve ``problem`` through the chain until an answer passes ``accept``.
 
     Parameters
@@ -201,6 +216,10 @@ def solve(problem, accept=None, chain=None, instances=None, near_infeasible=None
         Called at most once, before the first entry of :data:`FIRST_ORDER` that follows an
         entry with an inaccurate status; returns ``""`` to go on, or why the program is near
         infeasible (then :class:`NearInfeasible` is raised).
+    accept_inaccurate : bool
+        Also hand an ``optimal_inaccurate`` answer of an entry that is not :data:`FIRST_ORDER`
+        to ``accept`` (required then), and return it when accepted (module docstring,
+        "Inaccurate answers"): for callers whose ``accept`` certifies the point itself.
 
     Returns
     -------
@@ -236,6 +255,14 @@ def solve(problem, accept=None, chain=None, instances=None, near_infeasible=None
         status = problem.status
         if status == cp.INFEASIBLE:        # a certificate the solver checked to its tolerances
             raise ProvenInfeasible(f"{name}: {status}")
+        if (accept_inaccurate and status == cp.OPTIMAL_INACCURATE and name not in FIRST_ORDER
+                and accept is not None):
+            reason = accept()
+            if not reason:
+                return name
+            tried.append(f"{name}: status {status}, {reason}")
+            inaccurate = True
+            continue
         if status != cp.OPTIMAL:
             tried.append(f"{name}: status {status}")
             inaccurate = inaccurate or status in cp.settings.INACCURATE
