@@ -16,6 +16,7 @@ from .program import MARGIN, fir_state_responses
 from .solver import ProvenInfeasible
 
 LOOSER = 10.0        # the other family's right-hand sides this many times larger (messages)
+ROWS_RTOL = 1e3      # ... and those programs only decided: any certified point shows feasibility
 
 def smallest_tau(prob, uncertainty, L, paper_l1=False):
     r"""The smallest value of the :math:`\mathcal L_1` term of (3.6) over all FIR responses of
@@ -215,13 +216,14 @@ def _robust_rows(design, a, b, gamma):
 def _rows_that_bind(design, numbers):
     """``"state rows"`` or ``"input rows"`` when the program at ``numbers`` stays infeasible with
     the *other* family loosened (its right-hand sides :data:`LOOSER` times larger), else
-    ``"state and input rows"``. For the message only: one solver, no retries (a failure there
-    just leaves the answer at "both")."""
+    ``"state and input rows"``. For the message only: one solver, no retries, and each
+    program only decided, not optimised (its cut loop stops at the first certified point,
+    :data:`ROWS_RTOL`; a failure there just leaves the answer at "both")."""
     alone = []
     for name, other in (("state rows", "b_u"), ("input rows", "b_x")):
         looser = dataclasses.replace(numbers, **{other: LOOSER * getattr(numbers, other)})
         try:
-            loop.solve(design.program, looser, rtol=1e-2, chain=solver.SOLVER_CHAIN[:1])
+            loop.solve(design.program, looser, rtol=ROWS_RTOL, chain=solver.SOLVER_CHAIN[:1])
         except ProvenInfeasible:
             alone.append(name)
         except SolverFailedError:
