@@ -244,3 +244,43 @@ def test_no_infeasibility_without_a_proof(monkeypatch, di_bracket):
     out = cl.largest_certifiable_eps(prob, L, max_probes=2)
     assert out.eps_infeasible == out.eps_l1 and out.family == "L1 robustness (tau)"
     assert out.unsettled and not out.proven
+
+
+def _counted_solves(monkeypatch, inaccurate):
+    """Count every cvxpy solve; with ``inaccurate``, every optimal answer of the cut-adding
+    Clarabel interface is reported as ``optimal_inaccurate`` (what Clarabel's AlmostSolved gives
+    on the 12-state quadrotor at L = 20: residuals 1e-11, duality gap 3e-7 against 1e-8)."""
+    import cvxpy as cp
+    calls = []
+    original = cp.Problem.solve
+
+    def solve(self, *args, **kwargs):
+        out = original(self, *args, **kwargs)
+        name = getattr(kwargs.get("solver"), "name", lambda: str(kwargs.get("solver")))()
+        calls.append(name)
+        if inaccurate and name == "CSLQR_CLARABEL" and self.status == cp.OPTIMAL:
+            self._status = cp.OPTIMAL_INACCURATE
+        return out
+    monkeypatch.setattr(cp.Problem, "solve", solve)
+    return calls
+
+
+def test_an_inaccurate_answer_the_recheck_certifies_ends_the_chain(monkeypatch, di_bracket):
+    # The cut loop certifies its points itself (dynamics re-imposed, numpy re-check, certified
+    # H-infinity bracket), so an answer the solver calls inaccurate but that passes is taken:
+    # the probe costs the solves it costs with optimal answers, where the chain used to go on
+    # to two more Clarabel entries, the near-infeasibility check and SCS at every cut round
+    # (on the quadrotor: 14+ CPU minutes without finishing one probe).
+    prob, r = di_bracket
+    e = 0.95 * r.eps
+    with monkeypatch.context() as m:
+        exact = _counted_solves(m, inaccurate=False)
+        feasible_design(prob, L, cl.Uncertainty.uniform(e))
+    inexact = _counted_solves(monkeypatch, inaccurate=True)
+    res = feasible_design(prob, L, cl.Uncertainty.uniform(e))
+    assert len(inexact) <= len(exact) + 2 and "CSLQR_SCS" not in inexact
+    assert cl.l1_robustness(res.phi_x, res.phi_u, res.V, e, e) <= res.tau + FEAS_TOL
+    _, upper, _ = cl.hinf_bounds(np.concatenate([res.phi_x, res.phi_u], axis=1))
+    assert math.sqrt(2) * e * upper + np.linalg.norm(res.V, 2) < 1
+    # the relaxation's value is lowered by Clarabel's own duality gap: still a lower bound
+    assert res.lower <= res.bound * (1 + 1e-9)

@@ -10,7 +10,9 @@ that point). The oracles below reproduce that shape at no cost (the old search f
 first three tests); the engine tests reproduce it on a cheap real program with the slopes
 withheld, and on the paper-scale case itself.
 """
+import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
@@ -19,6 +21,7 @@ import cslqr_lib as cl
 from cslqr_lib.config import FAST
 from cslqr_lib.model import section6
 from cslqr_lib.sls.search import SEARCH_RTOL, XTOL, TauSearch, minimise_over_tau
+from cslqr_lib.sls.solver import ProvenInfeasible
 from cslqr_lib.sls.synthesis import Design
 
 # The measured shape at eps = 0.05699, L = 20 (tau_min = 0.8069): feasible on about
@@ -190,3 +193,45 @@ def test_the_near_edge_case_of_the_finding(assert_certified):
     for t in (0.8498, 0.8499, 0.85, 0.8501, 0.8502):
         fixed.append(cl.synthesize(prob, L, uncertainty=unc, tau=t).bound)
     assert res.bound <= min(fixed) * (1 + 5e-3)
+
+
+def _fake_search(feasible, relaxation_feasible):
+    """A TauSearch whose exact program at tau is feasible iff ``feasible(tau)`` and whose
+    relaxation R(a, b) has a point iff ``relaxation_feasible(a, b)``; else a solver's proof."""
+    @dataclasses.dataclass
+    class Nb:
+        tau: float
+        a: float
+        c_tau_rate: float = 1.0
+
+    def solve(numbers, rtol, slope=False, **kw):
+        ok = (feasible(numbers.tau) if numbers.c_tau_rate else
+              relaxation_feasible(numbers.a, numbers.tau))
+        if not ok:
+            raise ProvenInfeasible("fake: infeasible")
+        return types.SimpleNamespace(n_solves=1, value=1.0, slope=math.nan, lower=1.0)
+    return TauSearch(solve, lambda t: Nb(tau=t, a=t), n_chain=4)
+
+
+def test_feasibility_probe_of_an_empty_window_costs_few_relaxations():
+    # The 12-state quadrotor at L = 20, eps = 1e-3: R(tau_min, 1) has a point, every exact
+    # evaluation and every interval is infeasible. The probe cut the window at every PROBES
+    # fraction (13 relaxations of 10-28 CPU s each); now at FEASIBLE_CUTS, still a proof.
+    tau_min = 0.12
+    s = _fake_search(lambda t: False, lambda a, b: (a, b) == (tau_min, 1.0))
+    assert s.run(tau_min, stop_at_first_feasible=True) is None
+    assert not s.window.unsettled and s.window.n_relaxations <= 7
+    covered = sorted(s.window.proven_empty)
+    assert covered[0][0] == tau_min and covered[-1][1] == 1.0
+    assert all(b1 == a2 for (_, b1), (a2, _) in zip(covered, covered[1:]))
+
+
+def test_feasibility_probe_still_finds_a_narrow_window_near_tau_min():
+    # Feasible only on [tau_min + 1e-4 span, tau_min + 2e-4 span]: no cut lies there, so the
+    # relaxations that contain it must be bisected down to it (the window is an interval of
+    # tau: R(a, b) has a point iff [a, b] meets it).
+    tau_min = 0.12
+    lo, hi = tau_min + 1e-4 * (1 - tau_min), tau_min + 2e-4 * (1 - tau_min)
+    s = _fake_search(lambda t: lo <= t <= hi, lambda a, b: a <= hi and b >= lo)
+    t = s.run(tau_min, stop_at_first_feasible=True)
+    assert t is not None and lo <= t <= hi and t in s.points
