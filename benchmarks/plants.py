@@ -4,8 +4,8 @@ For every plant of :mod:`cslqr_lib.model.plants` (its own boxes, noise, weights 
 ``x0``): the largest uniform model error with a certified design of (3.6)
 (:func:`cslqr_lib.largest_certifiable_eps`: the certified end, the proven-infeasible end, the
 family that binds there), the smallest L1 term :func:`cslqr_lib.smallest_tau` at the reference
-``eps = 0.01``, the time; the quadrotor at ``L = 20`` (its design synthesised again at the
-certified eps, with the time printed); a map of the largest certifiable eps of one plant
+``eps = 0.01``, the time; the quadrotor at ``L = 20`` (the bracket's design, synthesised by
+:func:`cslqr_lib.synthesize` at the certified eps, with that synthesis's time printed); a map of the largest certifiable eps of one plant
 over ``L``, ``sigma_w`` and ``||x0||``; and how conservative the certificate is: the largest eps
 at which the certified design (and the nominal one) stays safe on sampled boundary systems
 (:mod:`cslqr_lib.analysis.conservatism`); and what scaling the coordinates to unit boxes does to
@@ -71,14 +71,12 @@ def quadrotor():
     print(own_plant.HEADER, flush=True)
     r = _row("quadrotor", L_QUAD, rtol=0.1, max_probes=10).result
     print("probes: " + ", ".join(f"{e:.3g} {o} {s:.0f}s" for e, o, s in r.probes), flush=True)
-    if r.design is not None:
-        prob = plants.quadrotor().problem()
-        start, cpu = time.perf_counter(), time.process_time()
-        res = cl.synthesize(prob, L_QUAD, uncertainty=cl.Uncertainty.uniform(r.eps))
-        print(f"quadrotor synthesised at eps = {r.eps:.4g}, L = {L_QUAD}: "
-              f"{time.perf_counter() - start:.1f} s wall, {time.process_time() - cpu:.1f} s cpu, "
-              f"tau = {res.tau:.4g}, gamma = {res.gamma:.4g}, bound J/(1-gamma) = "
-              f"{res.bound:.5g}, {res.n_solves} solves", flush=True)
+    if r.design is not None:    # the bracket's own final synthesize at its certified eps
+        res = r.design
+        print(f"quadrotor synthesised at eps = {r.eps:.4g}, L = {L_QUAD} "
+              f"({'optimised by synthesize' if r.optimised else 'the probe design: synthesize failed'}"
+              f"): {r.optimise_seconds:.1f} s wall, tau = {res.tau:.4g}, gamma = {res.gamma:.4g}, "
+              f"bound J/(1-gamma) = {res.bound:.5g}, {res.n_solves} solves", flush=True)
 
 
 class SolveCounter:
