@@ -58,12 +58,7 @@ WHOLE_ROUNDS = 3      # cut rounds given to R(tau_min, 1), the feasibility probe
 START = 0.3                   # first evaluation at tau_min + START (1 - tau_min)
 XTOL = 1e-4                   # resolution of the search, relative to 1 - tau_min
 PROBES = (0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.6, 0.85)
-#: Where the feasibility probe's :func:`locate_window` cuts ``[tau_min, 1]`` at the start (the
-#: :data:`PROBES` of at least 0.1): an empty window costs one relaxation per interval, and the
-#: fine probes near ``tau_min`` made nine intervals there (measured on the 12-state quadrotor at
-#: ``L = 20``, eps = 1e-3: 13 relaxations of 10-28 CPU s each, every one proven empty); a feasible
-#: relaxation is bisected as usual, so a narrow window near ``tau_min`` is still found.
-FEASIBLE_CUTS = tuple(f for f in PROBES if f >= 0.1)
+FEASIBLE_CUTS = (0.1, 0.6, 0.85)  # a feasibility probe's cuts (PROBES: 9 more near tau_min)
 
 
 def minimise_over_tau(evaluate, tau_min, start=None, xtol=XTOL, ftol=1e-4, max_evals=24,
@@ -375,9 +370,8 @@ class TauSearch:
         With ``stop_at_first_feasible``, feasibility only (solves at :data:`FEASIBLE_RTOL`, no
         slopes): ``R(tau_min, 1)`` in :data:`WHOLE_ROUNDS` cut rounds (proven infeasible: every
         ``tau`` at once, as usual far above the edge), the exact program at the start, then
-        :func:`locate_window` cut there and at the :data:`FEASIBLE_CUTS` (not evaluated: an
-        empty interval costs one relaxation, not that and an exact evaluation) to the first certified
-        ``tau`` (no restart): feasibility, not optimality; ``None`` means what it means without.
+        :func:`locate_window` cut there and at :data:`FEASIBLE_CUTS` (an empty interval costs one
+        relaxation; a feasible one is bisected) to the first certified ``tau``: feasibility.
 
         Parameters
         ----------
