@@ -1,21 +1,27 @@
 """A tau just inside the edge of the feasible window costs about one solve, not a minute: when
-every interior-point entry of the chain ends inaccurate, the program tightened by NEAR_SLACK is
-tried before the first-order solver (sls/solver.py), and a proof that it is infeasible stops the
-chain with a failure, never with a claim of infeasibility. The verdicts are numpy residuals and
-the certified brackets, not status words.
+the interior-point entries of the chain give no answer (an error, an inaccurate status, a point
+the re-check rejects), the program tightened by NEAR_SLACK is tried before the first-order solver
+(sls/solver.py), and a proof that it is infeasible stops the chain with a failure, never with a
+claim of infeasibility. The verdicts are numpy residuals and the certified brackets, not status
+words.
 
 The case was found by scanning tau near the window edges: Section 6's double integrator at
 eps = 0.05699... (the largest certifiable eps at L = 20, ``cl.largest_certifiable_eps``), where at
-tau = 0.84552 every Clarabel entry ends inaccurate and SCS then ran 200000 iterations (56 s).
+tau = 0.84552 every Clarabel entry ended inaccurate and SCS then ran 200000 iterations (56 s).
+Since the robust cut loop keeps an inaccurate answer that its numpy re-check certifies
+(sls/solver.py, "Inaccurate answers"), that tau gives a certified design, still without SCS.
 """
+import cvxpy as cp
 import numpy as np
 import pytest
+from cvxpy.error import SolverError
+from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL
 from cvxpy.reductions.solvers.conic_solvers.scs_conif import SCS
 
 import cslqr_lib as cl
 from cslqr_lib.config import FAST
 from cslqr_lib.model import section6
-from cslqr_lib.sls import loop
+from cslqr_lib.sls import loop, solver
 from cslqr_lib.sls.solver import NEAR_SLACK, NearInfeasible
 from cslqr_lib.sls.synthesis import Design
 
@@ -40,15 +46,54 @@ def _scs_calls(monkeypatch):
     return calls
 
 
-def test_edge_tau_stops_before_the_first_order_solver_with_a_failure(case, monkeypatch):
+def test_edge_tau_costs_no_first_order_solve_and_never_claims_infeasibility(case, monkeypatch,
+                                                                          assert_certified):
+    """Either a design certified in numpy (an inaccurate answer the re-check certifies) or the
+    near-infeasibility failure, on any processor; never SCS's 200000 iterations, never a proof."""
     prob, unc = case
     scs = _scs_calls(monkeypatch)
-    with pytest.raises(cl.SolverFailedError) as info:
-        cl.synthesize(prob, L, uncertainty=unc, tau=EDGE_TAU)
-    assert isinstance(info.value, NearInfeasible)
-    assert not isinstance(info.value, cl.InfeasibleError)      # a failure, never a proof
+    try:
+        res = cl.synthesize(prob, L, uncertainty=unc, tau=EDGE_TAU)
+    except cl.SolverFailedError as exc:
+        assert isinstance(exc, NearInfeasible), exc
+        assert not isinstance(exc, cl.InfeasibleError)        # a failure, never a proof
+        assert f"tightened by {NEAR_SLACK:g}" in str(exc)
+    else:
+        assert_certified(res, prob, unc)
+        assert res.tau == EDGE_TAU
     assert not scs                                             # SCS's 200000 iterations skipped
-    assert f"tightened by {NEAR_SLACK:g}" in str(info.value)
+
+
+class _Failing(CLARABEL):
+    """An interior-point entry that stops with a numerical failure (as Clarabel does at the
+    double integrator's L = 5, eps = 9.6e-4, tau = 0.01961: three failures, then SCS)."""
+    def name(self):
+        return "FAILING"
+
+    def solve_via_data(self, *args, **kwargs):
+        raise SolverError("injected: Solver 'FAILING' failed")
+
+
+@pytest.mark.parametrize("near", ["no point has 0.001 slack", ""], ids=["near", "not near"])
+def test_an_entry_that_failed_also_runs_the_check_before_the_first_order_solver(monkeypatch,
+                                                                               near):
+    x = cp.Variable()
+    problem = cp.Problem(cp.Minimize(x), [x >= 1])
+    scs, checks = _scs_calls(monkeypatch), []
+
+    def check():
+        checks.append(1)
+        return near
+    run = dict(chain=[("CLARABEL", {}), ("SCS", {})], instances={"CLARABEL": _Failing()},
+               near_infeasible=check)
+    if near:
+        with pytest.raises(NearInfeasible, match="FAILING"):
+            solver.solve(problem, **run)
+        assert not scs
+    else:
+        assert solver.solve(problem, **run) == "SCS" and scs
+        assert abs(x.value - 1) <= 1e-4
+    assert checks == [1]
 
 
 @pytest.mark.skipif(FAST, reason="paper scale (about 5 s of CPU): runs without CSLQR_FAST=1; "

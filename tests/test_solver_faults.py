@@ -64,13 +64,14 @@ def test_raising_clarabel_falls_back_to_scs(prob, reference, monkeypatch):
     assert res.cost == pytest.approx(reference.cost, rel=1e-3)
 
 
-def test_inaccurate_status_is_not_accepted(prob, monkeypatch):
+def test_inaccurate_status_with_a_violating_point_is_not_accepted(prob, monkeypatch):
     # The status word here is the test's own injection (the same on every processor), and the
-    # verdict is _certified's numpy residuals: the engine must not keep Clarabel's point when it
-    # is labelled inaccurate, and what it returns instead (SCS's) must meet the certificate.
-    # The near-infeasibility probe before SCS (sls/solver.py) solves with Clarabel too, so it
-    # also reads the injected word, never "infeasible", and cannot stop the chain before SCS;
-    # which processor runs it changes nothing here.
+    # verdict is _certified's numpy residuals. The robust cut loop keeps an inaccurate answer
+    # only when its numpy re-check certifies it (sls/solver.py, "Inaccurate answers";
+    # tests/test_certifiable.py injects inaccurate answers with good points): here Clarabel's
+    # point is also corrupted, so it must be rejected and what is returned instead (SCS's)
+    # must meet the certificate. The near-infeasibility probe before SCS solves with Clarabel
+    # too, so it reads the injected word, never "infeasible", and cannot stop the chain.
     original = CLARABEL.invert
 
     def inaccurate(self, solution, inverse_data):
@@ -78,6 +79,7 @@ def test_inaccurate_status_is_not_accepted(prob, monkeypatch):
         out.status = s.OPTIMAL_INACCURATE
         return out
     monkeypatch.setattr(CLARABEL, "invert", inaccurate)
+    _corrupting(CLARABEL, monkeypatch)
     scs = _count(monkeypatch, SCS)
     res = cl.synthesize(prob, L, uncertainty=UNC, gamma=0.5, tau=0.5)
     assert scs

@@ -17,9 +17,12 @@ what each one did. Nothing from a failed solve is ever returned as numbers.
 Near-infeasible programs. Just inside the edge of a feasible window (e.g. a ``tau`` where the
 H-infinity term needs ``gamma`` within a hair of 1) every interior-point entry can end
 ``optimal_inaccurate``, and the first-order solver at the end of the chain (SCS, 200000
-iterations at ``1e-9``) then spends a minute to end the same way. Before a first-order entry
-(:data:`FIRST_ORDER`), when an earlier entry ended with an inaccurate status, the caller's
-``near_infeasible`` check runs once: :mod:`cslqr_lib.sls.loop` solves the same program with every
+iterations at ``1e-9``) then spends a minute to end the same way; or every interior-point entry
+stops with a numerical failure (the double integrator at ``L = 5``, ``eps = 9.6e-4``: Clarabel
+failed three times, then SCS spent 8-10 CPU-s to end ``optimal_inaccurate``). So before a
+first-order entry (:data:`FIRST_ORDER`), when the entries before it gave no answer (an error, an
+inaccurate status or a point the re-check rejected), the caller's ``near_infeasible`` check runs
+once: :mod:`cslqr_lib.sls.loop` solves the same program with every
 right-hand side tightened by :data:`NEAR_SLACK` (``b``, ``tau``, and ``1 - gamma >= NEAR_SLACK``).
 If a solver proves *that* program infeasible, no point of the original has that much slack:
 the chain stops with :class:`NearInfeasible`, a :class:`cslqr_lib.SolverFailedError` (a failure,
@@ -109,7 +112,8 @@ POLICY = {
          Entry("SCS", dict(eps_abs=1e-9, eps_rel=1e-9, max_iters=200000),
                "first-order, last: a point Clarabel could not give to the numpy re-check's "
                "tolerance; tight and long because the cut loop certifies to 1e-8 normalised. "
-               "After an inaccurate entry the near-infeasibility check (NEAR_SLACK) runs before "
+               "After entries that gave no answer the near-infeasibility check "
+               "(NEAR_SLACK) runs before "
                "it, so a program at the edge of its feasible window does not spend minutes "
                "here"))),
     "warm_start": ProgramPolicy(
@@ -133,8 +137,7 @@ POLICY = {
                "numpy re-check rejects, and the synthesis chain's SCS entry (1e-9, 200000 "
                "iterations) took two minutes per solve on the 1911.06842 example. The "
                "near-infeasibility check does not cover this program (it moves the engine "
-               "program's parameters, and it runs after an inaccurate status, not a rejected "
-               "point), so the bound stays. Measured 2026-12-17: this entry is not reached in "
+               "program's parameters), so the bound stays. Measured 2026-12-17: this entry is not reached in "
                "the tests, the 7 x 7 feasibility grid or the closed loops; as the only solver on "
                "the 3 x 3 grid it left 3 of 10 problems unverified (5 solves at the cap, at most "
                "5.8 s CPU each) where 1e-9 / 200000 decided all 10 (at most 15.6 s each)"))),
@@ -172,7 +175,8 @@ NEAR_SLACK = 1e-3
 
 
 class NearInfeasible(SolverFailedError):
-    """The chain stopped early: every solver tried so far was inaccurate and the program with
+    """The chain stopped early: no solver tried so far gave an accepted point (an error, an
+    inaccurate status or a point the re-check rejected) and the program with
     its right-hand sides tightened by :data:`NEAR_SLACK` is proven infeasible (module docstring).
     A failure, not a proof of infeasibility."""
 
@@ -213,8 +217,8 @@ def solve(problem, accept=None, chain=None, instances=None, near_infeasible=None
         Solver interfaces to use in place of the named ones (e.g. the cut-adding interfaces of
         :mod:`cslqr_lib.sls.cutsolvers`).
     near_infeasible : callable() -> str, optional
-        Called at most once, before the first entry of :data:`FIRST_ORDER` that follows an
-        entry with an inaccurate status; returns ``""`` to go on, or why the program is near
+        Called at most once, before the first entry of :data:`FIRST_ORDER` that follows
+        entries that gave no answer; returns ``""`` to go on, or why the program is near
         infeasible (then :class:`NearInfeasible` is raised).
     accept_inaccurate : bool
         Also hand an ``optimal_inaccurate`` answer of an entry that is not :data:`FIRST_ORDER`
@@ -237,9 +241,9 @@ def solve(problem, accept=None, chain=None, instances=None, near_infeasible=None
         No solver produced an accepted answer.
     """
     chain = SOLVER_CHAIN if chain is None else tuple(chain)
-    tried, inaccurate = [], False
+    tried = []                      # what each entry that gave no answer did
     for i, (name, opts) in enumerate(chain):
-        if near_infeasible is not None and inaccurate and name in FIRST_ORDER:
+        if near_infeasible is not None and tried and name in FIRST_ORDER:
             near_infeasible, why = None, near_infeasible()
             if why:
                 raise NearInfeasible("the solvers stopped early, the program is near infeasible ("
@@ -261,11 +265,9 @@ def solve(problem, accept=None, chain=None, instances=None, near_infeasible=None
             if not reason:
                 return name
             tried.append(f"{name}: status {status}, {reason}")
-            inaccurate = True
             continue
         if status != cp.OPTIMAL:
             tried.append(f"{name}: status {status}")
-            inaccurate = inaccurate or status in cp.settings.INACCURATE
             continue
         reason = accept() if accept is not None else ""
         if not reason:
