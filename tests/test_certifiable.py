@@ -271,6 +271,10 @@ def test_an_inaccurate_answer_the_recheck_certifies_ends_the_chain(monkeypatch, 
     # the probe costs the solves it costs with optimal answers, where the chain used to go on
     # to two more Clarabel entries, the near-infeasibility check and SCS at every cut round
     # (on the quadrotor: 14+ CPU minutes without finishing one probe).
+    # The status word is the test's own injection, set only on answers Clarabel called optimal,
+    # so both runs take the same path on any processor; the verdicts are numpy residuals and
+    # the certified bracket, and the solve counts are compared with this processor's own run
+    # with the words left alone (SCS no more often than there).
     prob, r = di_bracket
     e = 0.95 * r.eps
     with monkeypatch.context() as m:
@@ -278,7 +282,8 @@ def test_an_inaccurate_answer_the_recheck_certifies_ends_the_chain(monkeypatch, 
         feasible_design(prob, L, cl.Uncertainty.uniform(e))
     inexact = _counted_solves(monkeypatch, inaccurate=True)
     res = feasible_design(prob, L, cl.Uncertainty.uniform(e))
-    assert len(inexact) <= len(exact) + 2 and "CSLQR_SCS" not in inexact
+    assert len(inexact) <= len(exact) + 2
+    assert inexact.count("CSLQR_SCS") <= exact.count("CSLQR_SCS")
     assert cl.l1_robustness(res.phi_x, res.phi_u, res.V, e, e) <= res.tau + FEAS_TOL
     _, upper, _ = cl.hinf_bounds(np.concatenate([res.phi_x, res.phi_u], axis=1))
     assert math.sqrt(2) * e * upper + np.linalg.norm(res.V, 2) < 1
